@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(lab3_0036465831)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
+
+catkin_python_setup()
+
+add_message_files(FILES ChaserStatus.msg)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
+
+catkin_install_python(PROGRAMS
+  scripts/process_turtle_chase.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
+
+install(DIRECTORY bags launch media rviz
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+)
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # Every integration suite in test/ is a rostest: one .test file per behaviour.
+  file(GLOB LAB3_ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} test/*.test)
+  foreach(rostest_file ${LAB3_ROSTESTS})
+    add_rostest(${rostest_file})
+  endforeach()
+endif()

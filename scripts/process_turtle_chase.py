@@ -1,0 +1,2 @@
+#!/usr/bin/env python3
+"""Placeholder replaced by issue 3's script."""

@@ -1,0 +1,104 @@
+#!/bin/bash
+# Every check of the package: flake8, catkin_lint, Python 3.8 compatibility, pytest unit
+# tests, rostest suites. Runs them all, fails if any fails, ends with one summary line.
+#   tools/run_tests.sh                   everything
+#   STAGES="unit rostest" tools/run_tests.sh
+#   ROSTESTS="test/a.test" tools/run_tests.sh   only these suites
+set -o pipefail
+export PATH="/usr/bin:/bin:$PATH"
+top="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$top"
+# shellcheck disable=SC1091
+source env.sh || exit 1
+pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
+stages="${STAGES:-flake8 catkin_lint py38 unit rostest}"
+results="$top/.ws/test_results"
+rm -rf "$results"
+mkdir -p "$results"
+failed_checks=()
+passed_checks=()
+
+check() {  # check NAME COMMAND...: a check that passes or fails as a whole
+  local name="$1"; shift
+  echo "=== $name"
+  if "$@"; then passed_checks+=("$name"); else failed_checks+=("$name"); echo "=== $name FAILED"; fi
+}
+
+py_files() {
+  git ls-files --cached --others --exclude-standard -- '*.py' 2>/dev/null \
+    | while read -r f; do [ -f "$f" ] && echo "$f"; done
+  grep -rlI --exclude-dir=.git --exclude-dir=.ws --exclude-dir=data \
+    -e '^#!/usr/bin/env python3' scripts tools test bench 2>/dev/null | grep -v '\.py$' || true
+}
+
+run_py38() {
+  local py38 files
+  py38="$(ls -d "${PYENV_ROOT:-$HOME/.pyenv}"/versions/3.8*/bin/python3 2>/dev/null | head -1)"
+  mapfile -t files < <(py_files | sort -u)
+  if [ -n "$py38" ]; then
+    echo "compiling ${#files[@]} files with $py38"
+    "$py38" - "${files[@]}" <<'PY' || return 1
+import sys
+ok = True
+for path in sys.argv[1:]:
+    try:
+        with open(path, 'rb') as f:
+            compile(f.read(), path, 'exec')
+    except SyntaxError as err:
+        print('%s:%s: %s' % (path, err.lineno, err.msg))
+        ok = False
+sys.exit(0 if ok else 1)
+PY
+  fi
+  # vermin finds 3.9+ APIs (not only syntax); it comes from PyPI into .ws/venv.
+  if [ ! -x .ws/venv/bin/vermin ]; then
+    /usr/bin/python3 -m venv .ws/venv >/dev/null 2>&1 || python3 -m venv .ws/venv
+    .ws/venv/bin/pip install -q vermin >/dev/null 2>&1 || true
+  fi
+  if [ -x .ws/venv/bin/vermin ]; then
+    .ws/venv/bin/vermin --no-tips --violations -t=3.8- --eval-annotations \
+      --backport typing "${files[@]}" || return 1
+    echo "vermin: every file runs on Python 3.8"
+  elif [ -z "$py38" ]; then
+    echo "py38: neither a Python 3.8 interpreter nor vermin is available" >&2
+    return 1
+  fi
+}
+
+run_unit() {
+  /usr/bin/python3 -m pytest -q -p no:cacheprovider test/unit \
+    --junitxml="$results/pytest.xml"
+}
+
+run_rostests() {
+  local tests f rc=0
+  if [ -n "${ROSTESTS:-}" ]; then read -r -a tests <<<"$ROSTESTS"; else tests=(test/*.test); fi
+  for f in "${tests[@]}"; do
+    [ -f "$f" ] || continue
+    echo "--- rostest $(basename "$f")"
+    local start=$SECONDS
+    if rostest --results-base-dir="$results" "$pkg" "$(basename "$f")" \
+        > "$results/$(basename "$f").log" 2>&1; then
+      echo "    ok ($((SECONDS - start)) s)"
+    else
+      rc=1
+      echo "    FAILED ($((SECONDS - start)) s); log: .ws/test_results/$(basename "$f").log"
+      tail -40 "$results/$(basename "$f").log"
+    fi
+  done
+  return $rc
+}
+
+for stage in $stages; do
+  case "$stage" in
+    flake8) check flake8 /usr/bin/python3 -m flake8 . ;;
+    catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$top/.ws/src/$pkg" ;;
+    py38) check py38 run_py38 ;;
+    unit) check unit run_unit ;;
+    rostest) check rostest run_rostests ;;
+    *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
+  esac
+done
+
+/usr/bin/python3 tools/test_summary.py "$results" \
+  --passed-checks "${passed_checks[*]}" --failed-checks "${failed_checks[*]}"

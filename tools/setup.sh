@@ -1,0 +1,59 @@
+#!/bin/bash
+# Install what is missing (Debian 12's own ROS 1 packages), lay the catkin workspace in
+# .ws/ and build it. Idempotent: quick when everything is already there.
+set -eo pipefail
+export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
+top="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$top"
+pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
+
+# 1. Debian packages.
+mapfile -t wanted < <(grep -v '^\s*#' tools/apt-packages.txt | sed '/^\s*$/d')
+missing=()
+for p in "${wanted[@]}"; do
+  status="$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)"
+  [ "$status" = "install ok installed" ] || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "setup: installing ${#missing[@]} missing Debian package(s): ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# 2. The workspace: .ws/src/<pkg> links back to this clone.
+mkdir -p .ws/src
+if [ ! -L ".ws/src/$pkg" ] || [ "$(readlink ".ws/src/$pkg")" != "$top" ]; then
+  rm -rf ".ws/src/$pkg"
+  ln -s "$top" ".ws/src/$pkg"
+fi
+# Drop links left by a renamed package.
+for link in .ws/src/*; do
+  [ "$link" = ".ws/src/$pkg" ] || { [ -L "$link" ] && rm -f "$link"; } || true
+done
+
+# 3. Build, when a build input changed since the last build.
+stamp=".ws/devel/.lab3_built"
+need_build=0
+[ -f "$stamp" ] || need_build=1
+if [ "$need_build" -eq 0 ]; then
+  newer="$(find package.xml CMakeLists.txt setup.py msg scripts test -newer "$stamp" \
+    \( -name '*.msg' -o -name package.xml -o -name CMakeLists.txt -o -name setup.py \
+       -o -name '*.test' -o -path 'scripts/*' \) -print -quit)"
+  [ -z "$newer" ] || need_build=1
+  grep -q "$pkg" ".ws/devel/.catkin" 2>/dev/null || need_build=1
+  [ "$(cat "$stamp")" = "$top" ] || need_build=1
+fi
+if [ "$need_build" -eq 1 ]; then
+  echo "setup: building the catkin workspace in .ws/"
+  [ "$(cat "$stamp" 2>/dev/null)" = "$top" ] || rm -rf .ws/build .ws/devel
+  (cd .ws && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+     -DCMAKE_BUILD_TYPE=Release > build.log 2>&1) || {
+    tail -30 .ws/build.log >&2
+    echo "setup: catkin_make failed; the whole log is .ws/build.log" >&2
+    exit 1
+  }
+  echo "$top" > "$stamp"
+fi
+echo "setup: workspace ready (source env.sh, or make shell)"
