@@ -38,6 +38,11 @@ shell: setup ## open a shell in the sourced workspace (rosrun, roslaunch, rosbag
 
 rename: ## rename the package to lab3_JMBAG: make rename JMBAG=00xxxxxxxx
 	@/usr/bin/python3 tools/rename_package.py "$(JMBAG)"
+	@$(MAKE) --no-print-directory setup
+	@# The processed bags and the answer sheet carry the package name: make them anew.
+	@for t in chase-bags answers; do \
+	  if $(MAKE) -n $$t >/dev/null 2>&1; then $(MAKE) --no-print-directory $$t || exit 1; fi; \
+	done
 
 clean: ## remove the workspace build and generated data (not the committed bags)
 	rm -rf .ws/build .ws/devel $(DATA)

@@ -42,18 +42,18 @@ if [ "$need_build" -eq 0 ]; then
     \( -name '*.msg' -o -name package.xml -o -name CMakeLists.txt -o -name setup.py \
        -o -name '*.test' -o -path 'scripts/*' \) -print -quit)"
   [ -z "$newer" ] || need_build=1
-  grep -q "$pkg" ".ws/devel/.catkin" 2>/dev/null || need_build=1
-  [ "$(cat "$stamp")" = "$top" ] || need_build=1
+  [ -d ".ws/devel/lib/python3/dist-packages/$pkg/msg" ] || need_build=1
+  [ "$(cat "$stamp")" = "$top:$pkg" ] || need_build=1
 fi
 if [ "$need_build" -eq 1 ]; then
   echo "setup: building the catkin workspace in .ws/"
-  [ "$(cat "$stamp" 2>/dev/null)" = "$top" ] || rm -rf .ws/build .ws/devel
+  [ "$(cat "$stamp" 2>/dev/null)" = "$top:$pkg" ] || rm -rf .ws/build .ws/devel
   (cd .ws && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
      -DCMAKE_BUILD_TYPE=Release > build.log 2>&1) || {
     tail -30 .ws/build.log >&2
     echo "setup: catkin_make failed; the whole log is .ws/build.log" >&2
     exit 1
   }
-  echo "$top" > "$stamp"
+  echo "$top:$pkg" > "$stamp"
 fi
 echo "setup: workspace ready (source env.sh, or make shell)"

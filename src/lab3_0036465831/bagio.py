@@ -33,9 +33,9 @@ def open_bag(path: str) -> rosbag.Bag:
     except rosbag.ROSBagUnindexedException as err:
         raise Lab3Error('%s is not indexed (was the recorder killed?); repair it with: '
                         'rosbag reindex %s' % (path, path)) from err
-    except rosbag.ROSBagFormatException as err:
+    except rosbag.ROSBagException as err:
         raise Lab3Error('%s is not a readable bag file: %s' % (path, err)) from err
-    except (rosbag.ROSBagException, OSError, ValueError) as err:
+    except (OSError, ValueError) as err:
         raise Lab3Error('cannot open bag %s: %s' % (path, err)) from err
 
 

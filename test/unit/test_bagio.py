@@ -1,0 +1,90 @@
+"""bagio: one clear error for every unusable bag; atomic writes never leave partial files."""
+import os
+
+import pytest
+import rosbag
+from std_msgs.msg import String
+
+from lab3_0036465831.bagio import atomic_bag_writer, open_bag
+from lab3_0036465831.errors import Lab3Error
+
+
+def _write_bag(path, count=3):
+    with rosbag.Bag(path, 'w') as bag:
+        for i in range(count):
+            bag.write('/chatter', String(data='m%d' % i))
+
+
+def test_open_bag_reads_a_good_bag(tmp_path):
+    path = str(tmp_path / 'good.bag')
+    _write_bag(path)
+    with open_bag(path) as bag:
+        assert bag.get_message_count() == 3
+
+
+@pytest.mark.parametrize('content, match', [
+    (None, 'no such file'),
+    (b'', 'is empty'),
+    (b'this is not a bag at all\n' * 10, 'not a readable bag file'),
+])
+def test_open_bag_rejects_bad_files(tmp_path, content, match):
+    path = str(tmp_path / 'bad.bag')
+    if content is not None:
+        with open(path, 'wb') as f:
+            f.write(content)
+    with pytest.raises(Lab3Error, match=match):
+        open_bag(path)
+
+
+def test_open_bag_rejects_a_directory(tmp_path):
+    with pytest.raises(Lab3Error, match='is a directory'):
+        open_bag(str(tmp_path))
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason='root reads files whatever their mode')
+def test_open_bag_rejects_an_unreadable_file(tmp_path):
+    path = str(tmp_path / 'locked.bag')
+    _write_bag(path)
+    os.chmod(path, 0)
+    with pytest.raises(Lab3Error, match='permission denied'):
+        open_bag(path)
+
+
+def test_open_bag_names_reindex_for_an_unindexed_bag(tmp_path):
+    path = str(tmp_path / 'killed.bag')
+    _write_bag(path, count=50)
+    # A recorder killed before closing leaves the index out: cut the file before it.
+    with rosbag.Bag(path) as bag:
+        index_pos = bag._index_data_pos
+    with open(path, 'r+b') as f:
+        f.truncate(index_pos)
+    with pytest.raises(Lab3Error, match='rosbag reindex'):
+        open_bag(path)
+
+
+def test_atomic_writer_renames_only_when_complete(tmp_path):
+    path = str(tmp_path / 'out.bag')
+    with atomic_bag_writer(path) as bag:
+        bag.write('/chatter', String(data='x'))
+        assert not os.path.exists(path)
+    with open_bag(path) as bag:
+        assert bag.get_message_count() == 1
+    assert os.listdir(str(tmp_path)) == ['out.bag']
+
+
+def test_atomic_writer_keeps_the_old_file_on_failure(tmp_path):
+    path = str(tmp_path / 'out.bag')
+    _write_bag(path, count=2)
+    before = open(path, 'rb').read()
+    with pytest.raises(RuntimeError):
+        with atomic_bag_writer(path) as bag:
+            bag.write('/chatter', String(data='x'))
+            raise RuntimeError('interrupted')
+    assert open(path, 'rb').read() == before
+    assert os.listdir(str(tmp_path)) == ['out.bag']
+
+
+def test_atomic_writer_needs_an_existing_directory(tmp_path):
+    with pytest.raises(Lab3Error, match='does not exist'):
+        with atomic_bag_writer(str(tmp_path / 'missing' / 'out.bag')):
+            pass
