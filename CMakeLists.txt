@@ -12,6 +12,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/process_turtle_chase.py
+  scripts/trajectory_visualization.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
