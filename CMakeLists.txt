@@ -11,6 +11,8 @@ generate_messages(DEPENDENCIES std_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(PROGRAMS
+  scripts/laserscan_to_points.py
+  scripts/laserscan_to_points_task3.py
   scripts/process_turtle_chase.py
   scripts/trajectory_visualization.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}

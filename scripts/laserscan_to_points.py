@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""Task 4: laser scans transformed into the fixed frame, optionally accumulated into a map."""
+import rospy
+import tf2_ros
+from sensor_msgs.msg import LaserScan
+from visualization_msgs.msg import Marker
+
+from lab3_0036465831.markers import make_points_marker, points_from_xy
+from lab3_0036465831.planar import pose_from_transform, poses_equal, transform_points
+from lab3_0036465831.point_map import PointMap
+from lab3_0036465831.scan_geometry import ScanProjector
+
+POINT_SCALE = 0.04  # m
+POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
+LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
+
+
+def _normalize_frame_id(frame_id):
+    """Return a frame id as tf2 wants it: tf1-era ids carry a leading '/', tf2 rejects it."""
+    return str(frame_id).lstrip('/')
+
+
+def _as_bool(value):
+    """Return a parameter as a bool, accepting the strings 'true'/'false' too."""
+    if isinstance(value, str):
+        return value.strip().lower() in ('true', '1', 'yes', 'on')
+    return bool(value)
+
+
+class LaserScanToPoints:
+    """Publish laser scan points in the fixed frame; with accumulation, a map (Task 4).
+
+    Parameters:
+        ~fixed_frame_id (str, 'map'): the frame the points are expressed in.
+        ~accumulate_points (bool, False): keep the points of processed scans (a map)
+            instead of showing only the latest scan.
+        ~accumulate_every_n (int, 50): when accumulating, process only the 1st, (n+1)-th,
+            (2n+1)-th ... scan since the start or the last restart of the playback.
+        ~voxel_size (float, 0.0): beyond the assignment; when > 0, keep at most one
+            accumulated point per grid cell of this size (m).
+        ~max_points (int, 0): beyond the assignment; when > 0, bound the accumulated
+            points, dropping the oldest (with one warning).
+
+    Subscribes:
+        scan (sensor_msgs/LaserScan): remap it to the sensor's topic.
+        /tf, /tf_static (through tf2_ros.TransformListener).
+
+    Publishes:
+        points (visualization_msgs/Marker): a POINTS marker in the fixed frame, from the
+            scan callback.
+    """
+
+    def __init__(self):
+        """Read the parameters, print them, set up tf2, the marker and the publisher, then
+        subscribe."""
+        # Task 4 a), g)
+        self.fixed_frame_id = _normalize_frame_id(rospy.get_param('~fixed_frame_id', 'map'))
+        self.accumulate_points = _as_bool(rospy.get_param('~accumulate_points', False))
+        self.accumulate_every_n = int(rospy.get_param('~accumulate_every_n', 50))
+        if self.accumulate_every_n < 1:
+            rospy.logwarn('~accumulate_every_n must be at least 1, not %d; using 1',
+                          self.accumulate_every_n)
+            self.accumulate_every_n = 1
+        self.point_map = PointMap(float(rospy.get_param('~voxel_size', 0.0)),
+                                  int(rospy.get_param('~max_points', 0)))
+        print('Starting the LaserScan to points node.', flush=True)
+        print('fixed_frame_id: %s' % self.fixed_frame_id, flush=True)
+        print('accumulate_points: %s' % self.accumulate_points, flush=True)
+        print('accumulate_every_n: %d' % self.accumulate_every_n, flush=True)
+        # Task 4 b)
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.projector = ScanProjector()
+        # Task 4 e): persistent; its stamp starts at 0, earlier than any scan.
+        self.points_marker = make_points_marker(POINT_SCALE, POINT_COLOR)
+        self.points_marker.header.frame_id = self.fixed_frame_id
+        self.scans_since_start = 0
+        self.previous_pose = None
+        self.max_points_warned = False
+        self.points_publisher = rospy.Publisher('points', Marker, queue_size=10)
+        self.scan_subscriber = rospy.Subscriber('scan', LaserScan, self.scan_callback,
+                                                queue_size=100, buff_size=1 << 22)
+
+    def scan_callback(self, scan):
+        """Transform the scan's points into the fixed frame and publish the marker."""
+        # Task 4 e): the playback was restarted.
+        if scan.header.stamp < self.points_marker.header.stamp:
+            print('Timestamp has jumped backwards. Clearing the buffer.', flush=True)
+            self.points_marker.header.stamp = scan.header.stamp
+            self.points_marker.points.clear()
+            self.tf_buffer.clear()
+            self._restart_map()
+            return
+        # Task 4 g): with accumulation, only every n-th scan is processed.
+        self.scans_since_start += 1
+        if self.accumulate_points and (self.scans_since_start - 1) % self.accumulate_every_n:
+            return
+        self.points_marker.header.stamp = scan.header.stamp
+        # Task 4 c): the laser's pose in the fixed frame at the scan's own stamp.
+        try:
+            laser_pose = self.tf_buffer.lookup_transform(
+                self.fixed_frame_id, _normalize_frame_id(scan.header.frame_id),
+                scan.header.stamp, LOOKUP_TIMEOUT)
+        except tf2_ros.TransformException as err:
+            print('Tf exception: %s' % err, flush=True)
+            return
+        except rospy.ROSTimeMovedBackwardsException:
+            # The playback restarted during the lookup; the next scan handles the restart.
+            return
+        pose = pose_from_transform(laser_pose.transform)
+        if self.accumulate_points:
+            # Task 4 g): the same pose as the previously processed scan: nothing new.
+            if poses_equal(pose, self.previous_pose):
+                return
+            self.previous_pose = pose
+        x, y = self.projector.project(scan.ranges, scan.angle_min, scan.angle_increment,
+                                      scan.range_min, scan.range_max)
+        # Task 4 d): from the laser frame into the fixed frame.
+        x, y = transform_points(x, y, pose)
+        if self.accumulate_points:
+            self._accumulate(x, y)
+        else:
+            # Task 4 e): only the latest scan is shown.
+            self.points_marker.points = points_from_xy(x, y)
+        self.points_publisher.publish(self.points_marker)
+
+    def _accumulate(self, x, y):
+        """Append the new points to the map marker, within the optional extras' bounds."""
+        keep, drop_oldest = self.point_map.add(x, y)
+        self.points_marker.points.extend(points_from_xy(x[keep], y[keep]))
+        if drop_oldest:
+            del self.points_marker.points[:drop_oldest]
+            if not self.max_points_warned:
+                rospy.logwarn('The map reached ~max_points (%d); dropping the oldest points.',
+                              self.point_map.max_points)
+                self.max_points_warned = True
+
+    def _restart_map(self):
+        """Start the map and the scan count over, after a restart of the playback."""
+        self.point_map.clear()
+        self.scans_since_start = 0
+        self.previous_pose = None
+
+
+if __name__ == '__main__':
+    rospy.init_node('laserscan_to_points')
+    node = LaserScanToPoints()
+    rospy.spin()
