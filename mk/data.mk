@@ -1,0 +1,15 @@
+# The stand-in fer-bc-ground-floor.bag (issue 4), its ground truth, the answer sheet.
+FER_BAG := $(DATA)/fer-bc-ground-floor.bag
+FER_BAG_SOURCES := tools/make_fer_bag.py src/$(PKG)/fer_bag.py src/$(PKG)/floorplan.py \
+  src/$(PKG)/raycast.py src/$(PKG)/bagio.py
+.PHONY: fer-bag answers
+
+data: $(FER_BAG)
+
+fer-bag: $(FER_BAG) ## (re)generate data/fer-bc-ground-floor.bag and its floor plan when stale
+
+# Also writes $(DATA)/fer-bc-ground-floor.walls.json and .png (the ground truth).
+$(FER_BAG): $(FER_BAG_SOURCES)
+	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
+	@mkdir -p $(DATA)
+	$(RUN) python3 tools/make_fer_bag.py --output $@
