@@ -280,13 +280,14 @@ def render(plan: FloorPlan, resolution: float = 0.05, margin: float = 1.0):
     image = Image.new('RGB', (width, height), (255, 255, 255))
     draw = ImageDraw.Draw(image)
     colours = {WALL: (0, 0, 0), GLASS: (60, 140, 255)}
-    line_width = max(1, int(round(0.1 / resolution)))
+    line_width = max(2, int(round(0.1 / resolution)))
+
+    def pixel(x, y):
+        # PIL puts pixel (column, row)'s centre at integer coordinates; row 0 is north.
+        return ((x - origin[0]) / resolution - 0.5, height - 0.5 - (y - origin[1]) / resolution)
+
     for (x0, y0, x1, y1), kind in zip(plan.segments, plan.kinds):
-        column0 = (x0 - origin[0]) / resolution
-        column1 = (x1 - origin[0]) / resolution
-        row0 = height - (y0 - origin[1]) / resolution
-        row1 = height - (y1 - origin[1]) / resolution
-        draw.line([(column0, row0), (column1, row1)], fill=colours[kind], width=line_width)
+        draw.line([pixel(x0, y0), pixel(x1, y1)], fill=colours[kind], width=line_width)
     info = {'resolution': resolution, 'origin': [origin[0], origin[1]],
             'width': width, 'height': height}
     return image, info
