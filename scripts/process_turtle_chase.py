@@ -1,2 +1,191 @@
 #!/usr/bin/env python3
-"""Placeholder replaced by issue 3's script."""
+"""Task 1: chaser turtle statistics from a turtlesim chase bag, and a processed bag.
+
+An ordinary script, not a ROS node::
+
+    process_turtle_chase.py BAG TARGET_POSE_TOPIC
+
+Prints the chaser's (turtle1's) covered distance, average velocity and chase session
+duration, and writes ``<BAG without .bag>_processed.bag`` beside BAG with the chaser poses
+on /chaser/pose and one lab3_0036465831/ChaserStatus per pose on /chaser/status.
+"""
+import argparse
+import collections
+import struct
+import sys
+import time
+
+import genpy
+import genpy.dynamic
+
+from lab3_0036465831 import bagio, chase
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.msg import ChaserStatus
+
+CHASER_POSE_TOPIC = '/turtle1/pose'
+OUTPUT_POSE_TOPIC = '/chaser/pose'
+OUTPUT_STATUS_TOPIC = '/chaser/status'
+_STATUS_LAYOUT = struct.Struct('<2d')  # ChaserStatus: float64 distance_travelled, _to_target
+
+ChaseResult = collections.namedtuple(
+    'ChaseResult', 'distance duration average_velocity written output_path pose_count '
+                   'target_found')
+
+
+def _message_class(connection) -> type:
+    """Build the genpy class of a connection's type from the bag's own definition."""
+    try:
+        return genpy.dynamic.generate_dynamic(connection.datatype,
+                                              connection.msg_def)[connection.datatype]
+    except Exception as err:  # genmsg raises several unrelated types for a bad definition
+        raise Lab3Error('cannot decode the type %s of topic %s from its definition in the '
+                        'bag: %s' % (connection.datatype, connection.topic, err)) from err
+
+
+def _position_readers(connections) -> dict:
+    """Map (topic, md5sum) of each connection to a reader of its positions."""
+    readers = {}
+    for connection in connections:
+        key = (connection.topic, connection.md5sum)
+        if key not in readers:
+            readers[key] = chase.position_reader(_message_class(connection), connection.topic)
+    return readers
+
+
+def _topics_list(bag) -> str:
+    topics = sorted({connection.topic for connection in bag._connections.values()})
+    return ', '.join(topics) if topics else 'none'
+
+
+def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=None
+                         ) -> ChaseResult:
+    """Compute the chase statistics of a bag and write its processed bag.
+
+    Args:
+        bag_path: the chase recording.
+        target_topic: the topic of the chase target's pose.
+        progress: called with the fraction of the bag read so far.
+        warn: called with a one-line warning.
+
+    Returns:
+        The statistics, the number of messages written and the output bag's path.
+
+    Raises:
+        Lab3Error: bad input; no output bag is left behind then.
+    """
+    warn = warn or (lambda text: None)
+    output_path = chase.processed_bag_path(bag_path)
+    with bagio.open_bag_streaming(bag_path) as bag:
+        chaser_connections = bagio.bag_connections(bag, [CHASER_POSE_TOPIC])
+        if bagio.count_messages(bag, chaser_connections) == 0:
+            raise Lab3Error('%s has no %s messages (the chaser turtle pose); topics in it: %s'
+                            % (bag_path, CHASER_POSE_TOPIC, _topics_list(bag)))
+        chaser_types = {(c.datatype, c.md5sum) for c in chaser_connections}
+        if len(chaser_types) > 1:
+            raise Lab3Error('%s carries several message types on %s: %s' % (
+                bag_path, CHASER_POSE_TOPIC, ', '.join(sorted(t for t, _ in chaser_types))))
+        target_connections = bagio.bag_connections(bag, [target_topic])
+        if not target_connections:
+            warn('topic %s is not in %s, so every distance_to_target is -1; topics in it: %s'
+                 % (target_topic, bag_path, _topics_list(bag)))
+        chaser_readers = _position_readers(chaser_connections)
+        target_readers = _position_readers(target_connections)
+        pose_connection = chaser_connections[0]
+        pose_class = _message_class(pose_connection)
+        pose_header = {'topic': OUTPUT_POSE_TOPIC, 'type': pose_connection.datatype,
+                       'md5sum': pose_connection.md5sum,
+                       'message_definition': pose_connection.msg_def}
+        tracker = chase.ChaseTracker()
+        written = 0
+        with bagio.atomic_bag_writer(output_path) as out_bag:
+            messages = bagio.stream_raw_messages(bag, chaser_connections + target_connections,
+                                                 progress)
+            for message in messages:
+                key = (message.topic, message.md5sum)
+                chaser_reader = chaser_readers.get(key)
+                if chaser_reader is not None:
+                    x, y = chaser_reader(message.data)
+                    travelled, to_target = tracker.add_chaser(x, y, message.time.to_nsec())
+                    # Task 1 v): the status carries the pose's own record time.
+                    out_bag.write(OUTPUT_POSE_TOPIC, (message.datatype, message.data,
+                                                      message.md5sum, pose_class),
+                                  message.time, raw=True, connection_header=pose_header)
+                    out_bag.write(OUTPUT_STATUS_TOPIC,
+                                  (ChaserStatus._type, _STATUS_LAYOUT.pack(travelled, to_target),
+                                   ChaserStatus._md5sum, ChaserStatus),
+                                  message.time, raw=True)
+                    written += 2
+                    bagio.trim_write_index(out_bag)
+                target_reader = target_readers.get(key)
+                if target_reader is not None:
+                    tracker.add_target(*target_reader(message.data))
+    if tracker.average_velocity is None:
+        warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
+             'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))
+    return ChaseResult(tracker.distance_travelled, tracker.duration, tracker.average_velocity,
+                       written, output_path, tracker.pose_count, bool(target_connections))
+
+
+class _ProgressBar:
+    """A one-line progress bar on a terminal; silent when the stream is not one."""
+
+    WIDTH = 30
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+        self._enabled = stream.isatty()
+        self._last_draw = 0.0
+        self._drawn = False
+
+    def __call__(self, fraction: float) -> None:
+        now = time.monotonic()
+        if not self._enabled or (now - self._last_draw < 0.1 and fraction < 1.0):
+            return
+        self._last_draw = now
+        filled = int(round(fraction * self.WIDTH))
+        self._stream.write('\rreading [%s%s] %3d%%' % ('#' * filled, '-' * (self.WIDTH - filled),
+                                                       int(fraction * 100)))
+        self._stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        """Erase the bar so the terminal shows only the results."""
+        if self._drawn:
+            self._stream.write('\r' + ' ' * (self.WIDTH + 16) + '\r')
+            self._stream.flush()
+
+
+def main(argv=None) -> int:
+    """Run the script; returns the exit status."""
+    parser = argparse.ArgumentParser(
+        prog='process_turtle_chase.py',
+        description='Chaser turtle (turtle1) statistics of a chase bag; writes '
+                    '<bag>_processed.bag with /chaser/pose and /chaser/status.')
+    parser.add_argument('bag', help='the chase recording (.bag)')
+    parser.add_argument('target_topic', help='the chase target pose topic, e.g. /turtle2/pose')
+    args = parser.parse_args(argv)
+
+    def warn(text: str) -> None:
+        print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
+
+    progress = _ProgressBar(sys.stderr)
+    try:
+        result = process_turtle_chase(args.bag, args.target_topic, progress, warn)
+    except Lab3Error as err:
+        progress.close()
+        print('process_turtle_chase.py: error: %s' % err, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        progress.close()
+        print('process_turtle_chase.py: interrupted; no output bag written', file=sys.stderr)
+        return 130
+    progress.close()
+    for line in chase.report_lines(args.bag, args.target_topic, result.distance,
+                                   result.duration, result.average_velocity, result.written,
+                                   result.output_path):
+        print(line)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,401 @@
+"""A faithful turtlesim and a Lab 2 chaser, to make chase recordings without turtlesim.
+
+turtlesim is not packaged for Debian 12 and the Lab 2 bags are not at hand, so this module
+simulates what ``rosbag record`` would have captured during a Lab 2 chase:
+
+- turtlesim's ``Turtle::update`` every 16 ms (62.5 Hz): turn, then move, clamp at the walls
+  (0 .. 11.088889 on both axes), publish the pose even when still; the turtle stops 1 s
+  after its last ``cmd_vel``;
+- the Lab 2 chaser: turtle1 steered towards the target by a proportional controller, one
+  ``/turtle1/cmd_vel`` per received ``/turtle1/pose``;
+- the target: turtle2 driven by scripted teleop_twist_keyboard key presses
+  (``second_turtle``), or a mouse pointer position on its own pose topic (``mouse``).
+
+Every message comes out serialized with its record time (publish time plus the recorder's
+latency), in record order, so a writer streams them into a bag. No rospy, no bag I/O.
+"""
+import calendar
+import heapq
+import io
+import math
+import random
+import struct
+import time
+from typing import Iterator, NamedTuple, Optional, Tuple
+
+import genpy
+import genpy.dynamic
+from geometry_msgs.msg import Point, Pose2D, PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Log
+from std_msgs.msg import Header
+
+#: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
+WORLD_SIZE = 499.0 / 45.0
+SPAWN_POSITION = (WORLD_SIZE / 2.0, WORLD_SIZE / 2.0)
+UPDATE_PERIOD = 0.016
+COMMAND_TIMEOUT = 1.0
+
+POSE_TYPE = 'turtlesim/Pose'
+POSE_MD5SUM = '863b248d5016ca62ea2e895ae5265cf9'
+POSE_DEFINITION = ('float32 x\nfloat32 y\nfloat32 theta\n\n'
+                   'float32 linear_velocity\nfloat32 angular_velocity\n')
+_POSE_LAYOUT = struct.Struct('<5f')
+_TWIST_LAYOUT = struct.Struct('<6d')
+
+SESSION_KINDS = ('second_turtle', 'mouse')
+#: Target topic of each session kind.
+TARGET_TOPICS = {'second_turtle': '/turtle2/pose', 'mouse': '/mouse/pose'}
+#: Message types the mouse target may be published as.
+TARGET_TYPES = ('turtlesim/Pose', 'geometry_msgs/Point', 'geometry_msgs/Pose2D',
+                'geometry_msgs/PoseStamped', 'nav_msgs/Odometry')
+
+# Lab 2 chaser: proportional gains and limits.
+CHASER_LINEAR_GAIN = 1.0
+CHASER_ANGULAR_GAIN = 4.0
+CHASER_MAX_LINEAR = 2.0
+CHASER_MAX_ANGULAR = 4.0
+CHASER_CATCH_DISTANCE = 0.1
+# teleop_twist_keyboard as the student used it (speed raised from 0.5 with 'q').
+TELEOP_SPEED = 1.0
+TELEOP_TURN = 1.0
+TELEOP_KEYS = {'i': (1, 0), 'u': (1, 1), 'o': (1, -1), 'j': (0, 1), 'l': (0, -1), 'k': (0, 0)}
+TELEOP_REPEAT_PERIOD = 1.0 / 30.0  # keyboard auto-repeat while a key is held
+MOUSE_EVENT_PERIOD = 1.0 / 60.0
+
+_EPOCH_2023_11_05_14 = calendar.timegm((2023, 11, 5, 14, 0, 0))
+
+_pose_class = None
+
+
+def pose_class() -> type:
+    """Return the real turtlesim/Pose class, generated without the turtlesim package."""
+    global _pose_class
+    if _pose_class is None:
+        _pose_class = genpy.dynamic.generate_dynamic(POSE_TYPE, POSE_DEFINITION)[POSE_TYPE]
+    return _pose_class
+
+
+class Record(NamedTuple):
+    """One message as the recorder writes it."""
+
+    time_ns: int
+    topic: str
+    datatype: str
+    md5sum: str
+    data: bytes
+    pytype: type
+
+
+def session_start(kind: str, seed: int) -> int:
+    """Return the recording's start (whole seconds since the epoch), derived from the seed."""
+    offset = (seed * 7919 + SESSION_KINDS.index(kind) * 1800) % (30 * 86400)
+    return _EPOCH_2023_11_05_14 + offset
+
+
+def bag_name(kind: str, seed: int) -> str:
+    """Name the raw recording as ``rosbag record -o chase_<kind>`` does (in UTC)."""
+    stamp = time.strftime('%Y-%m-%d-%H-%M-%S', time.gmtime(session_start(kind, seed)))
+    return 'chase_%s_%s.bag' % (kind, stamp)
+
+
+def normalize_angle(angle: float) -> float:
+    """Wrap to [-pi, pi) as turtlesim does."""
+    return angle - 2.0 * math.pi * math.floor((angle + math.pi) / (2.0 * math.pi))
+
+
+class Turtle:
+    """One turtle of turtlesim, in world coordinates (x right, y up)."""
+
+    def __init__(self, x: float, y: float, theta: float) -> None:
+        self.x = x
+        self.y = y
+        self.theta = theta
+        self.linear = 0.0
+        self.angular = 0.0
+        self._last_command_time = -math.inf
+
+    def command(self, linear: float, angular: float, now: float) -> None:
+        """Take a cmd_vel (linear.x, angular.z) received at ``now``."""
+        self.linear = linear
+        self.angular = angular
+        self._last_command_time = now
+
+    def update(self, now: float, dt: float) -> bool:
+        """Advance by ``dt`` as turtlesim's Turtle::update; return whether it hit a wall."""
+        if now - self._last_command_time > COMMAND_TIMEOUT:
+            self.linear = 0.0
+            self.angular = 0.0
+        self.theta = normalize_angle(self.theta + self.angular * dt)
+        x = self.x + math.cos(self.theta) * self.linear * dt
+        y = self.y + math.sin(self.theta) * self.linear * dt
+        hit_wall = x < 0.0 or x > WORLD_SIZE or y < 0.0 or y > WORLD_SIZE
+        self.x = min(max(x, 0.0), WORLD_SIZE)
+        self.y = min(max(y, 0.0), WORLD_SIZE)
+        return hit_wall
+
+    def pose_bytes(self) -> bytes:
+        """Serialize the turtlesim/Pose it publishes (float32 fields)."""
+        return _POSE_LAYOUT.pack(self.x, self.y, self.theta, abs(self.linear), self.angular)
+
+
+def chaser_command(chaser: Tuple[float, float, float],
+                   target: Tuple[float, float]) -> Tuple[float, float]:
+    """Lab 2's proportional chaser: (linear, angular) velocity towards the target.
+
+    Args:
+        chaser: (x, y, theta) of the chasing turtle.
+        target: (x, y) of the target.
+    """
+    dx = target[0] - chaser[0]
+    dy = target[1] - chaser[1]
+    distance = math.hypot(dx, dy)
+    if distance < CHASER_CATCH_DISTANCE:
+        return 0.0, 0.0
+    heading_error = normalize_angle(math.atan2(dy, dx) - chaser[2])
+    linear = min(CHASER_LINEAR_GAIN * distance, CHASER_MAX_LINEAR)
+    angular = max(-CHASER_MAX_ANGULAR, min(CHASER_ANGULAR_GAIN * heading_error,
+                                           CHASER_MAX_ANGULAR))
+    return linear, angular
+
+
+def teleop_key(turtle: Turtle, waypoint: Tuple[float, float]) -> str:
+    """The key a person presses in teleop_twist_keyboard to drive the turtle to a waypoint."""
+    error = normalize_angle(math.atan2(waypoint[1] - turtle.y, waypoint[0] - turtle.x)
+                            - turtle.theta)
+    if abs(error) > 0.8:
+        return 'j' if error > 0 else 'l'
+    if abs(error) > 0.15:
+        return 'u' if error > 0 else 'o'
+    return 'i'
+
+
+def _serialize(message: genpy.Message) -> bytes:
+    buffer = io.BytesIO()
+    message.serialize(buffer)
+    return buffer.getvalue()
+
+
+def target_message(target_type: str, x: float, y: float, stamp: genpy.Time,
+                   seq: int) -> genpy.Message:
+    """Build the target position as a message of ``target_type`` (one of TARGET_TYPES)."""
+    if target_type == POSE_TYPE:
+        return pose_class()(x=x, y=y)
+    if target_type == 'geometry_msgs/Point':
+        return Point(x=x, y=y)
+    if target_type == 'geometry_msgs/Pose2D':
+        return Pose2D(x=x, y=y)
+    if target_type == 'geometry_msgs/PoseStamped':
+        message = PoseStamped()
+    elif target_type == 'nav_msgs/Odometry':
+        message = Odometry(child_frame_id='mouse')
+    else:
+        raise ValueError('unknown target type %s (one of %s)'
+                         % (target_type, ', '.join(TARGET_TYPES)))
+    message.header.seq = seq
+    message.header.stamp = stamp
+    message.header.frame_id = 'turtlesim'
+    pose = message.pose.pose if target_type == 'nav_msgs/Odometry' else message.pose
+    pose.position.x = x
+    pose.position.y = y
+    pose.orientation.w = 1.0
+    return message
+
+
+class _Mouse:
+    """A mouse pointer over the turtlesim window: strokes between random points, pauses."""
+
+    def __init__(self, rng: random.Random, start_time: float) -> None:
+        self._rng = rng
+        self.x, self.y = (rng.uniform(1.0, 10.0), rng.uniform(1.0, 10.0))
+        self._stroke_start = start_time
+        self._stroke_from = (self.x, self.y)
+        self._stroke_to = (self.x, self.y)
+        self._stroke_duration = 0.0
+        self.next_event = start_time
+
+    def advance(self) -> Tuple[float, float, float]:
+        """Return the next motion event (time, x, y) and schedule the one after."""
+        now = self.next_event
+        progress = min((now - self._stroke_start) / self._stroke_duration, 1.0) \
+            if self._stroke_duration > 0.0 else 1.0
+        blend = progress ** 3 * (10.0 - 15.0 * progress + 6.0 * progress ** 2)  # minimum jerk
+        self.x = self._stroke_from[0] + blend * (self._stroke_to[0] - self._stroke_from[0])
+        self.y = self._stroke_from[1] + blend * (self._stroke_to[1] - self._stroke_from[1])
+        if progress >= 1.0:
+            pause = self._rng.uniform(0.2, 1.5)  # a still pointer sends no events
+            self._stroke_start = now + pause
+            self._stroke_from = (self.x, self.y)
+            self._stroke_to = (self._rng.uniform(0.3, WORLD_SIZE - 0.3),
+                               self._rng.uniform(0.3, WORLD_SIZE - 0.3))
+            self._stroke_duration = self._rng.uniform(0.8, 2.5)
+            self.next_event = self._stroke_start
+        else:
+            self.next_event = now + MOUSE_EVENT_PERIOD * self._rng.uniform(0.8, 1.2)
+        return now, self.x, self.y
+
+
+class _Teleop:
+    """A person holding teleop_twist_keyboard keys to drive turtle2 between waypoints."""
+
+    def __init__(self, rng: random.Random, start_time: float) -> None:
+        self._rng = rng
+        self._waypoint = self._new_waypoint()
+        self._pause_until = start_time
+        self.next_event = start_time
+
+    def _new_waypoint(self) -> Tuple[float, float]:
+        return self._rng.uniform(1.5, WORLD_SIZE - 1.5), self._rng.uniform(1.5, WORLD_SIZE - 1.5)
+
+    def advance(self, turtle: Turtle) -> Tuple[float, str]:
+        """Return the next key press (time, key) and schedule the one after."""
+        now = self.next_event
+        if math.hypot(self._waypoint[0] - turtle.x, self._waypoint[1] - turtle.y) < 0.4:
+            self._waypoint = self._new_waypoint()
+            if self._rng.random() < 0.3:  # lets go of the keyboard for a while
+                self.next_event = now + self._rng.uniform(1.2, 3.0)
+                return now, 'k'
+        self.next_event = now + TELEOP_REPEAT_PERIOD * self._rng.uniform(0.9, 1.1)
+        return now, teleop_key(turtle, self._waypoint)
+
+
+def _twist_bytes(linear: float, angular: float) -> bytes:
+    """Serialize a geometry_msgs/Twist with linear.x and angular.z set."""
+    return _TWIST_LAYOUT.pack(linear, 0.0, 0.0, 0.0, 0.0, angular)
+
+
+def _log_record(stamp_s: float, seq: int, level: int, name: str, text: str, file: str,
+                function: str, line: int, topics) -> Log:
+    return Log(header=Header(seq=seq, stamp=genpy.Time.from_sec(stamp_s)), level=level,
+               name=name, msg=text, file=file, function=function, line=line,
+               topics=list(topics))
+
+
+def simulate_chase(kind: str, seed: int, duration: float,
+                   target_type: Optional[str] = None) -> Iterator[Record]:
+    """Simulate one Lab 2 chase session and yield what a recorder captures, in record order.
+
+    The recording starts with turtlesim running and turtle1 still at its spawn point; the
+    chaser node starts, then the target appears (turtle2 is spawned, or the pointer enters
+    the window) and the chase begins.
+
+    Args:
+        kind: 'second_turtle' or 'mouse'.
+        seed: seeds every random choice and the recording's start time.
+        duration: recording length in seconds.
+        target_type: the mouse target's message type (default turtlesim/Pose); the
+            second turtle always publishes turtlesim/Pose.
+    """
+    if kind not in SESSION_KINDS:
+        raise ValueError('unknown session kind %s (one of %s)' % (kind, ', '.join(SESSION_KINDS)))
+    target_type = target_type or POSE_TYPE
+    if kind == 'second_turtle' and target_type != POSE_TYPE:
+        raise ValueError('turtle2 publishes turtlesim/Pose only')
+    rng = random.Random(seed * 1000003 + SESSION_KINDS.index(kind))
+    start = float(session_start(kind, seed))
+    end = start + duration
+    target_topic = TARGET_TOPICS[kind]
+    target_class = genpy.message.get_message_class(target_type) if target_type != POSE_TYPE \
+        else pose_class()
+    pose = pose_class()
+    log_seq = [0]
+    queue = []
+    sequence = [0]
+
+    def emit(publish_time: float, topic: str, pytype: type, data: bytes) -> None:
+        record_time = publish_time + rng.uniform(0.0001, 0.0009)  # recorder latency
+        sequence[0] += 1
+        heapq.heappush(queue, (int(round(record_time * 1e9)), sequence[0], topic, pytype, data))
+
+    def log(now: float, level: int, name: str, text: str, file: str, function: str,
+            line: int, topics) -> None:
+        log_seq[0] += 1
+        record = _log_record(now, log_seq[0], level, name, text, file, function, line, topics)
+        emit(now, '/rosout', Log, _serialize(record))
+
+    turtle1 = Turtle(SPAWN_POSITION[0], SPAWN_POSITION[1], 0.0)
+    turtle2 = None
+    chaser_start = start + rng.uniform(0.8, 1.5)
+    target_start = chaser_start + rng.uniform(1.0, 2.0)
+    teleop = _Teleop(rng, target_start + rng.uniform(1.0, 2.0)) if kind == 'second_turtle' \
+        else None
+    mouse = _Mouse(rng, target_start) if kind == 'mouse' else None
+    chaser_started = False
+    chaser_target = None  # the last target position the chaser node received
+    target_seq = 0
+    pending_turtle1_command = None
+    tick_time = start + rng.uniform(0.0, UPDATE_PERIOD)
+    while tick_time < end:
+        # Events between the previous tick and this one, in time order.
+        while True:
+            candidates = []
+            if teleop is not None and turtle2 is not None and teleop.next_event < tick_time:
+                candidates.append((teleop.next_event, 'teleop'))
+            if mouse is not None and mouse.next_event < tick_time:
+                candidates.append((mouse.next_event, 'mouse'))
+            if not chaser_started and chaser_start < tick_time:
+                candidates.append((chaser_start, 'chaser'))
+            if turtle2 is None and kind == 'second_turtle' and target_start < tick_time:
+                candidates.append((target_start, 'spawn'))
+            if not candidates:
+                break
+            event_time, event = min(candidates)
+            if event == 'teleop':
+                now, key = teleop.advance(turtle2)
+                linear, angular = TELEOP_KEYS[key]
+                turtle2.command(linear * TELEOP_SPEED, angular * TELEOP_TURN, now)
+                emit(now, '/turtle2/cmd_vel', Twist,
+                     _twist_bytes(linear * TELEOP_SPEED, angular * TELEOP_TURN))
+            elif event == 'mouse':
+                now, x, y = mouse.advance()
+                target_seq += 1
+                message = target_message(target_type, x, y, genpy.Time.from_sec(now),
+                                         target_seq)
+                emit(now, target_topic, target_class, _serialize(message))
+                chaser_target = (x, y)
+            elif event == 'chaser':
+                chaser_started = True
+                log(event_time, Log.INFO, '/turtle_chaser',
+                    'Chasing the target on %s' % target_topic, 'turtle_chaser.py',
+                    '__init__', 42, ['/rosout', '/turtle1/cmd_vel'])
+            else:
+                theta = rng.uniform(-math.pi, math.pi)
+                turtle2 = Turtle(rng.uniform(1.0, 10.0), rng.uniform(1.0, 10.0), theta)
+                log(event_time, Log.INFO, '/turtlesim',
+                    'Spawning turtle [turtle2] at x=[%f], y=[%f], theta=[%f]'
+                    % (turtle2.x, turtle2.y, theta), '/tmp/binarydeb/ros-noetic-turtlesim-'
+                    '0.10.2/src/turtlesim/turtle_frame.cpp', 'TurtleFrame::spawnTurtle', 189,
+                    ['/rosout', '/turtle1/pose', '/turtle1/color_sensor', '/turtle2/pose',
+                     '/turtle2/color_sensor'])
+        if pending_turtle1_command is not None:
+            turtle1.command(*pending_turtle1_command)
+            pending_turtle1_command = None
+        publish_time = tick_time + rng.uniform(0.00005, 0.0004)
+        for name, turtle in (('turtle1', turtle1), ('turtle2', turtle2)):
+            if turtle is None:
+                continue
+            old_x, old_y = turtle.x, turtle.y
+            if turtle.update(tick_time, UPDATE_PERIOD):
+                log(publish_time, Log.WARN, '/turtlesim',
+                    'Oh no! I hit the wall! (Clamping from [x=%f, y=%f])' % (old_x, old_y),
+                    '/tmp/binarydeb/ros-noetic-turtlesim-0.10.2/src/turtlesim/turtle.cpp',
+                    'Turtle::update', 172, ['/rosout', '/%s/pose' % name])
+            data = turtle.pose_bytes()
+            emit(publish_time, '/%s/pose' % name, pose, data)
+            if name == 'turtle2':
+                chaser_target = _POSE_LAYOUT.unpack(data)[:2]
+        if chaser_started and chaser_target is not None:
+            x, y, theta = _POSE_LAYOUT.unpack(turtle1.pose_bytes())[:3]
+            linear, angular = chaser_command((x, y, theta), chaser_target)
+            command_time = publish_time + rng.uniform(0.0003, 0.0012)
+            emit(command_time, '/turtle1/cmd_vel', Twist, _twist_bytes(linear, angular))
+            pending_turtle1_command = (linear, angular, command_time)
+        horizon = int(round(tick_time * 1e9))
+        while queue and queue[0][0] < horizon:
+            time_ns, _, topic, pytype, data = heapq.heappop(queue)
+            yield Record(time_ns, topic, pytype._type, pytype._md5sum, data, pytype)
+        tick_time += UPDATE_PERIOD
+    while queue:
+        time_ns, _, topic, pytype, data = heapq.heappop(queue)
+        if time_ns < int(round(end * 1e9)):
+            yield Record(time_ns, topic, pytype._type, pytype._md5sum, data, pytype)
