@@ -1,0 +1,17 @@
+"""Frame id helpers shared by the nodes (pure Python, no rospy)."""
+
+
+def normalize_frame_id(frame_id: str) -> str:
+    """Return a frame id in the form tf2 accepts in lookups: without leading slashes.
+
+    tf1-era bags and habits write ids such as ``/map``. tf2 strips the slash from the
+    transforms it stores, but rejects such an id in ``lookup_transform`` with an
+    ``InvalidArgumentException``; stripping it here makes both spellings name one frame.
+
+    Args:
+        frame_id: a frame id as found in a parameter or a message header.
+
+    Returns:
+        The id without its leading '/' characters (other characters untouched).
+    """
+    return frame_id.lstrip('/')
