@@ -234,22 +234,32 @@ def simulate(plan: FloorPlan, trajectory: Trajectory, seed: int = 3,
     return MissionData(tf_times, tf_poses, scan_times, scan_ranges)
 
 
-def _connection_header(topic: str, message_class, latching: bool) -> Dict[str, str]:
-    """Return the full connection header a recorder stores for a publisher of ``topic``."""
+def connection_header(topic: str, message_class, callerid: str,
+                      latching: bool = False) -> Dict[str, str]:
+    """Return the full connection header ``rosbag record`` stores for a publisher of a topic.
+
+    ``rosbag play`` re-latches a topic only when its header says ``latching: 1``, and it
+    needs the whole header then (ROS_NOTES.md).
+    """
     return {
         'topic': topic,
         'type': message_class._type,
         'md5sum': message_class._md5sum,
         'message_definition': message_class._full_text,
-        'callerid': CALLERIDS[topic],
+        'callerid': callerid,
         'latching': '1' if latching else '0',
     }
 
 
-def _transform(stamp, parent: str, child: str, x: float, y: float, z: float, yaw: float):
-    """Return a geometry_msgs/TransformStamped of a planar pose (yaw about z)."""
+def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: float,
+                     yaw: float):
+    """Return a geometry_msgs/TransformStamped of a planar pose (yaw about z).
+
+    The yaw is wrapped to [-pi, pi), so the quaternion's w is never negative.
+    """
     from geometry_msgs.msg import TransformStamped
 
+    yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
     transform = TransformStamped()
     transform.header.stamp = stamp
     transform.header.frame_id = parent
@@ -272,12 +282,14 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
     from tf2_msgs.msg import TFMessage
 
     headers = {
-        TF_STATIC_TOPIC: _connection_header(TF_STATIC_TOPIC, TFMessage, latching=True),
-        TF_TOPIC: _connection_header(TF_TOPIC, TFMessage, latching=False),
-        SCAN_TOPIC: _connection_header(SCAN_TOPIC, LaserScan, latching=False),
+        TF_STATIC_TOPIC: connection_header(TF_STATIC_TOPIC, TFMessage,
+                                           CALLERIDS[TF_STATIC_TOPIC], latching=True),
+        TF_TOPIC: connection_header(TF_TOPIC, TFMessage, CALLERIDS[TF_TOPIC]),
+        SCAN_TOPIC: connection_header(SCAN_TOPIC, LaserScan, CALLERIDS[SCAN_TOPIC]),
     }
     start = rospy.Time.from_sec(start_time)
-    static = TFMessage([_transform(start, BASE_FRAME, LASER_FRAME, *LASER_OFFSET, LASER_YAW)])
+    static = TFMessage([planar_transform(start, BASE_FRAME, LASER_FRAME, *LASER_OFFSET,
+                                         LASER_YAW)])
     yield TF_STATIC_TOPIC, static, start, headers[TF_STATIC_TOPIC]
     events = np.concatenate([data.tf_times, data.scan_times])
     kinds = np.concatenate([np.zeros(data.tf_times.size, dtype=np.int8),
@@ -290,8 +302,8 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
         index = int(indices[event])
         if kinds[event] == 0:
             x, y, yaw = data.tf_poses[index]
-            message = TFMessage([_transform(stamp, FIXED_FRAME, BASE_FRAME,
-                                            float(x), float(y), 0.0, float(yaw))])
+            message = TFMessage([planar_transform(stamp, FIXED_FRAME, BASE_FRAME,
+                                                  float(x), float(y), 0.0, float(yaw))])
             yield TF_TOPIC, message, stamp, headers[TF_TOPIC]
         else:
             scan = LaserScan()

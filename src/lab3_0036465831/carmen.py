@@ -1,0 +1,224 @@
+"""CARMEN laser logs with corrected poses, read and turned into a bag like the FER bag's.
+
+A CARMEN ``FLASER`` line is
+``FLASER n r1 ... rn x y theta odom_x odom_y odom_theta timestamp host logger_timestamp``.
+In a *corrected* log ``x y theta`` is the laser's pose in the world, found by SLAM.
+
+The bag has the structure of fer-bc-ground-floor.bag, so the same nodes and commands map it:
+- ``/tf``: ``map -> base_link`` at each scan's time, the corrected pose. CARMEN gives the
+  laser's pose, not the robot's, so ``base_link`` *is* that pose;
+- ``/tf_static``: ``base_link -> laser``, the identity (the two frames coincide), latched;
+- ``/scan_front``: LaserScan in frame ``laser`` with the log's beam geometry (180 beams are
+  1 degree apart from -90 degrees), ``range_max`` the log's max-range reading, and every
+  max-range reading (no return) written as exactly 0.0.
+Log times that are not UNIX times (before 1973) are shifted by 10^9 s (to 2001-09-09), so
+that no stamp is zero or near it (tf treats time 0 as "latest").
+"""
+from __future__ import annotations
+
+import gzip
+import math
+from typing import Iterator, NamedTuple, Optional
+
+import numpy as np
+
+from lab3_0036465831 import fer_bag
+from lab3_0036465831.errors import Lab3Error
+
+CALLERIDS = {
+    fer_bag.TF_TOPIC: '/carmen_log_player',
+    fer_bag.TF_STATIC_TOPIC: '/carmen_log_player',
+    fer_bag.SCAN_TOPIC: '/carmen_log_player',
+}
+EPOCH_THRESHOLD = 1.0e8
+EPOCH_SHIFT = 1.0e9
+# A max-range reading is the largest value in the log when it occurs this often at least.
+MAX_RANGE_MIN_SHARE = 1e-4
+
+
+class LaserLog(NamedTuple):
+    """The FLASER scans of a log, in time order.
+
+    Attributes:
+        times: (N,) log timestamps, seconds, increasing.
+        poses: (N, 3) corrected laser poses ``x, y, theta`` (metres, radians).
+        ranges: (N, n) float64 readings, metres.
+        reordered: how many scans were older than the scan before them in the file (the
+            scans are sorted here).
+        dropped: how many scans repeated an earlier timestamp (left out).
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+    ranges: np.ndarray
+    reordered: int
+    dropped: int
+
+
+def _open_text(path: str):
+    """Open a log as text, gzip-compressed or plain (told apart by the gzip magic)."""
+    try:
+        with open(path, 'rb') as stream:
+            magic = stream.read(2)
+        if magic == b'\x1f\x8b':
+            return gzip.open(path, 'rt', encoding='ascii', errors='replace')
+        return open(path, 'r', encoding='ascii', errors='replace')
+    except IsADirectoryError as err:
+        raise Lab3Error('%s is a directory, not a CARMEN log' % path) from err
+    except OSError as err:
+        raise Lab3Error('cannot read %s: %s' % (path, err.strerror)) from err
+
+
+def _flaser_lines(path: str) -> Iterator[tuple]:
+    """Yield ``(line number, fields)`` of every FLASER line."""
+    stream = _open_text(path)
+    try:
+        with stream:
+            for number, line in enumerate(stream, start=1):
+                if line.startswith('FLASER'):
+                    yield number, line.split()
+    except (OSError, EOFError) as err:
+        raise Lab3Error('cannot read %s: %s' % (path, err)) from err
+
+
+def read_log(path: str) -> LaserLog:
+    """Read the FLASER scans of a CARMEN log (gzip or plain).
+
+    Raises:
+        Lab3Error: unreadable file, no FLASER line, a malformed line (with its number), or
+            scans with differing beam counts.
+    """
+    times, poses, ranges = [], [], []
+    beam_count = None
+    for number, fields in _flaser_lines(path):
+        try:
+            count = int(fields[1])
+            if count <= 0:
+                raise ValueError('beam count %d' % count)
+            values = [float(value) for value in fields[2:2 + count + 7]]
+            if len(values) < count + 7:
+                raise ValueError('%d numbers after the beam count, %d expected'
+                                 % (len(values), count + 7))
+        except (IndexError, ValueError) as err:
+            raise Lab3Error('%s line %d: malformed FLASER line (%s)' % (path, number, err)) \
+                from err
+        if beam_count is None:
+            beam_count = count
+        elif count != beam_count:
+            raise Lab3Error('%s line %d: FLASER line has %d beams, earlier ones %d'
+                            % (path, number, count, beam_count))
+        ranges.append(values[:count])
+        poses.append(values[count:count + 3])
+        times.append(values[count + 6])
+    if not times:
+        raise Lab3Error('%s has no FLASER lines: not a CARMEN laser log' % path)
+    times = np.array(times)
+    reordered = int(np.count_nonzero(np.diff(times) < 0.0))
+    order = np.argsort(times, kind='stable')
+    times = times[order]
+    keep = np.concatenate([[True], np.diff(times) > 0.0])
+    return LaserLog(times[keep], np.array(poses)[order][keep], np.array(ranges)[order][keep],
+                    reordered, int(np.count_nonzero(~keep)))
+
+
+def detect_max_range(ranges: np.ndarray) -> Optional[float]:
+    """Return the log's max-range (no return) reading, or None when the log has none.
+
+    That is the largest reading, provided it occurs often (a sensor reports its maximum for
+    every beam that sees nothing; a real echo at exactly the largest distance is rare).
+    """
+    largest = float(ranges.max())
+    if np.count_nonzero(ranges == largest) >= max(2, MAX_RANGE_MIN_SHARE * ranges.size):
+        return largest
+    return None
+
+
+def default_angle_increment(beam_count: int) -> float:
+    """Return the beam spacing of a 180 degree CARMEN scan of ``beam_count`` beams, radians.
+
+    180 beams are 1 degree apart (as the Intel and ACES logs are read), 181 likewise (the
+    last beam at +90 degrees), 360 or 361 beams half a degree.
+    """
+    intervals = beam_count if beam_count % 2 == 0 else beam_count - 1
+    return math.pi / max(intervals, 1)
+
+
+def to_bag_time(times: np.ndarray) -> np.ndarray:
+    """Return ROS times (seconds) for log times: shifted by 10^9 s unless already UNIX."""
+    if times.size and times.min() < EPOCH_THRESHOLD:
+        return times + EPOCH_SHIFT
+    return times.copy()
+
+
+def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
+              angle_min: float = -math.pi / 2.0, angle_increment: Optional[float] = None,
+              topic: str = fer_bag.SCAN_TOPIC) -> dict:
+    """Write the log into an open ``rosbag.Bag`` with the FER bag's structure.
+
+    Args:
+        bag: the bag, open for writing.
+        log: the scans.
+        max_range: the no-return reading; readings at or above it become 0.0. None detects
+            it (:func:`detect_max_range`); without one, range_max is just above the largest
+            reading.
+        angle_min: angle of the first beam, radians.
+        angle_increment: beam spacing, radians; None for :func:`default_angle_increment`.
+        topic: the LaserScan topic.
+
+    Returns:
+        A summary: scans, messages, max_range, no_return (readings written as 0.0), start
+        and end (bag times).
+    """
+    import rospy
+    from sensor_msgs.msg import LaserScan
+    from tf2_msgs.msg import TFMessage
+
+    beam_count = log.ranges.shape[1]
+    if angle_increment is None:
+        angle_increment = default_angle_increment(beam_count)
+    if max_range is None:
+        max_range = detect_max_range(log.ranges)
+    if max_range is None:
+        range_max = float(np.nextafter(np.float32(log.ranges.max()), np.float32(np.inf)))
+        no_return = log.ranges <= 0.0
+    else:
+        range_max = float(max_range)
+        no_return = (log.ranges >= max_range) | (log.ranges <= 0.0)
+    ranges = np.where(no_return, 0.0, log.ranges).astype(np.float32)
+    headers = {
+        fer_bag.TF_STATIC_TOPIC: fer_bag.connection_header(
+            fer_bag.TF_STATIC_TOPIC, TFMessage, CALLERIDS[fer_bag.TF_STATIC_TOPIC], True),
+        fer_bag.TF_TOPIC: fer_bag.connection_header(
+            fer_bag.TF_TOPIC, TFMessage, CALLERIDS[fer_bag.TF_TOPIC]),
+        topic: fer_bag.connection_header(topic, LaserScan, CALLERIDS[fer_bag.SCAN_TOPIC]),
+    }
+    times = to_bag_time(log.times)
+    scan_period = float(np.median(np.diff(times))) if times.size > 1 else 0.0
+    start = rospy.Time.from_sec(float(times[0]))
+    static = TFMessage([fer_bag.planar_transform(start, fer_bag.BASE_FRAME,
+                                                 fer_bag.LASER_FRAME, 0.0, 0.0, 0.0, 0.0)])
+    bag.write(fer_bag.TF_STATIC_TOPIC, static, start,
+              connection_header=headers[fer_bag.TF_STATIC_TOPIC])
+    for index, seconds in enumerate(times):
+        stamp = rospy.Time.from_sec(float(seconds))
+        x, y, theta = log.poses[index]
+        pose = fer_bag.planar_transform(stamp, fer_bag.FIXED_FRAME, fer_bag.BASE_FRAME,
+                                        float(x), float(y), 0.0, float(theta))
+        bag.write(fer_bag.TF_TOPIC, TFMessage([pose]), stamp,
+                  connection_header=headers[fer_bag.TF_TOPIC])
+        scan = LaserScan()
+        scan.header.seq = index
+        scan.header.stamp = stamp
+        scan.header.frame_id = fer_bag.LASER_FRAME
+        scan.angle_min = angle_min
+        scan.angle_max = angle_min + (beam_count - 1) * angle_increment
+        scan.angle_increment = angle_increment
+        scan.time_increment = 0.0
+        scan.scan_time = scan_period
+        scan.range_min = 0.0
+        scan.range_max = range_max
+        scan.ranges = ranges[index].tolist()
+        bag.write(topic, scan, stamp, connection_header=headers[topic])
+    return {'scans': int(times.size), 'messages': 1 + 2 * int(times.size),
+            'max_range': max_range, 'no_return': int(np.count_nonzero(no_return)),
+            'start': float(times[0]), 'end': float(times[-1])}
