@@ -5,6 +5,7 @@ import tf2_ros
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker
 
+from lab3_0036465831.frames import normalize_frame_id
 from lab3_0036465831.markers import make_points_marker, points_from_xy
 from lab3_0036465831.planar import pose_from_transform, poses_equal, transform_points
 from lab3_0036465831.point_map import PointMap
@@ -13,11 +14,6 @@ from lab3_0036465831.scan_geometry import ScanProjector
 POINT_SCALE = 0.04  # m
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
-
-
-def _normalize_frame_id(frame_id):
-    """Return a frame id as tf2 wants it: tf1-era ids carry a leading '/', tf2 rejects it."""
-    return str(frame_id).lstrip('/')
 
 
 def _as_bool(value):
@@ -54,7 +50,8 @@ class LaserScanToPoints:
         """Read the parameters, print them, set up tf2, the marker and the publisher, then
         subscribe."""
         # Task 4 a), g)
-        self.fixed_frame_id = _normalize_frame_id(rospy.get_param('~fixed_frame_id', 'map'))
+        self.fixed_frame_id = normalize_frame_id(
+            str(rospy.get_param('~fixed_frame_id', 'map')))
         self.accumulate_points = _as_bool(rospy.get_param('~accumulate_points', False))
         self.accumulate_every_n = int(rospy.get_param('~accumulate_every_n', 50))
         if self.accumulate_every_n < 1:
@@ -99,7 +96,7 @@ class LaserScanToPoints:
         # Task 4 c): the laser's pose in the fixed frame at the scan's own stamp.
         try:
             laser_pose = self.tf_buffer.lookup_transform(
-                self.fixed_frame_id, _normalize_frame_id(scan.header.frame_id),
+                self.fixed_frame_id, normalize_frame_id(scan.header.frame_id),
                 scan.header.stamp, LOOKUP_TIMEOUT)
         except tf2_ros.TransformException as err:
             print('Tf exception: %s' % err, flush=True)

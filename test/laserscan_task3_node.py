@@ -25,45 +25,6 @@ from visualization_msgs.msg import Marker
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import laserscan_testing as lt  # noqa: E402
 
-NAN = float('nan')
-INF = float('inf')
-
-
-def _scans():
-    """Return the test scans, 0.05 s apart."""
-    rng = np.random.default_rng(11)
-    fer_like = rng.uniform(0.0, 34.0, 1081)
-    fer_like[::13] = 0.0
-    fer_like[::41] = NAN
-    fer_like[5::43] = INF
-    fer_like[7::47] = -INF
-    fer_like[9::53] = 30.0
-    fer_like[11::59] = 0.04
-    fer_like[3::61] = -2.0
-    stage_like = rng.uniform(0.3, 8.0, 361)
-    stage_like[::5] = 8.0  # Stage: no return is exactly range_max
-    kinds = [
-        dict(frame_id='laser', ranges=fer_like),
-        dict(frame_id='laser', ranges=fer_like[::-1], angle_min=3 * math.pi / 4,
-             angle_increment=-math.radians(0.25)),
-        dict(frame_id='laser', ranges=fer_like, range_min=0.0),
-        dict(frame_id='base_laser_link', ranges=stage_like, angle_min=-math.pi / 2,
-             angle_increment=math.pi / 360, range_min=0.0, range_max=8.0),
-        dict(frame_id='/laser', ranges=fer_like[:100]),  # shorter than angle_max says
-        dict(frame_id='laser', ranges=[]),
-        dict(frame_id='laser', ranges=fer_like[:50], angle_increment=NAN),
-        dict(frame_id='laser', ranges=fer_like[:50], angle_min=INF),
-        dict(frame_id='laser', ranges=[NAN] * 20 + [INF] * 20),
-    ]
-    scans = []
-    for index, kind in enumerate(kinds):
-        ranges = kind.pop('ranges')
-        scan = lt.make_scan(100.0 + 0.05 * index, ranges=ranges, **kind)
-        if index == 4:
-            scan.angle_max = scan.angle_min + 1080 * scan.angle_increment
-        scans.append(scan)
-    return scans
-
 
 class TestTask3Node(unittest.TestCase):
     """The Task 3 node against independent projections."""
@@ -72,7 +33,7 @@ class TestTask3Node(unittest.TestCase):
     def setUpClass(cls):
         cls.directory = tempfile.mkdtemp(prefix='laserscan_task3_')
         cls.bag_path = os.path.join(cls.directory, 'scans.bag')
-        lt.write_bag(cls.bag_path, [], [], _scans())
+        lt.write_bag(cls.bag_path, [], [], lt.awkward_scans())
         cls.scans = lt.read_scans(cls.bag_path)
         cls.collector = lt.MarkerCollector('/points')
         cls.node = lt.NodeUnderTest('laserscan_to_points_task3.py', 'task3_under_test',

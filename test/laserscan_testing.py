@@ -317,6 +317,42 @@ def chain_bag(path, duration=3.0, still=0.0, scan_frame='laser', tf_class=TFMess
     return scans
 
 
+def awkward_scans():
+    """Return scans of every awkward kind, 0.05 s apart from t = 100 s."""
+    rng = np.random.default_rng(11)
+    fer_like = rng.uniform(0.0, 34.0, 1081)
+    fer_like[::13] = 0.0
+    fer_like[::41] = float('nan')
+    fer_like[5::43] = float('inf')
+    fer_like[7::47] = -float('inf')
+    fer_like[9::53] = 30.0
+    fer_like[11::59] = 0.04
+    fer_like[3::61] = -2.0
+    stage_like = rng.uniform(0.3, 8.0, 361)
+    stage_like[::5] = 8.0  # Stage: no return is exactly range_max
+    kinds = [
+        dict(frame_id='laser', ranges=fer_like),
+        dict(frame_id='laser', ranges=fer_like[::-1], angle_min=3 * math.pi / 4,
+             angle_increment=-math.radians(0.25)),
+        dict(frame_id='laser', ranges=fer_like, range_min=0.0),
+        dict(frame_id='base_laser_link', ranges=stage_like, angle_min=-math.pi / 2,
+             angle_increment=math.pi / 360, range_min=0.0, range_max=8.0),
+        dict(frame_id='/laser', ranges=fer_like[:100]),  # shorter than angle_max says
+        dict(frame_id='laser', ranges=[]),
+        dict(frame_id='laser', ranges=fer_like[:50], angle_increment=float('nan')),
+        dict(frame_id='laser', ranges=fer_like[:50], angle_min=float('inf')),
+        dict(frame_id='laser', ranges=[float('nan')] * 20 + [float('inf')] * 20),
+    ]
+    scans = []
+    for index, kind in enumerate(kinds):
+        ranges = kind.pop('ranges')
+        scan = make_scan(100.0 + 0.05 * index, ranges=ranges, **kind)
+        if index == 4:
+            scan.angle_max = scan.angle_min + 1080 * scan.angle_increment
+        scans.append(scan)
+    return scans
+
+
 STARTUP_LINES = [
     'Starting the LaserScan to points node.',
     'fixed_frame_id: %s',
@@ -329,3 +365,24 @@ def startup_lines(fixed_frame_id='map', accumulate_points=False, accumulate_ever
     """Return the four lines the Task 4 node must print first (SPEC_NOTES.md)."""
     return [STARTUP_LINES[0], STARTUP_LINES[1] % fixed_frame_id,
             STARTUP_LINES[2] % accumulate_points, STARTUP_LINES[3] % accumulate_every_n]
+
+
+def accumulation_schedule(scans, every_n, first=0):
+    """Return the indices of the scans the node processes: first, first + n, ... (Task 4 g))."""
+    return list(range(first, len(scans), every_n))
+
+
+def expected_accumulation(core, fixed_frame, scans, indices):
+    """Return [(index, points)] of the scheduled scans whose pose differs from the previous
+    processed one (the identical-pose rule of Task 4 g)), and the poses by index."""
+    processed = []
+    poses = {}
+    previous = None
+    for index in indices:
+        points, pose = reference_fixed_points(core, fixed_frame, scans[index])
+        poses[index] = pose
+        if pose == previous:
+            continue
+        previous = pose
+        processed.append((index, points))
+    return processed, poses
