@@ -1,0 +1,507 @@
+#!/usr/bin/env python3
+"""Take the assignment's RViz screenshots (Task 4 h) from the real RViz.
+
+Usage (in the sourced workspace, e.g. through tools/rosenv):
+  python3 tools/screenshot.py fer   [--bag data/fer-bc-ground-floor.bag] [--out media/map_fer.png]
+  python3 tools/screenshot.py stage [--out media/map_stage.png] [--duration SIM_S]
+  python3 tools/screenshot.py check PNG...
+
+`fer` replays the whole bag with accumulation on into the trajectory and mapping nodes,
+with RViz showing rviz/lab3.rviz; `stage` runs an autopilot exploration of the Stage
+stand-in with rviz/lab3_stage.rviz. When the replay or the exploration is over and the last
+map marker has arrived, the RViz window is captured (`import -window`). RViz runs on a
+private Xvfb display with software GL unless --visible is given (then on $DISPLAY, for a
+person to watch), under a private ROS master (port 11911 or the next free one), never the
+default 11311. `check` tells whether PNGs look like an RViz frame with a map in it.
+"""
+import argparse
+import os
+import re
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
+SCREEN = (1920, 1200)
+FIRST_DISPLAY = 71
+FIRST_PORT = 11911
+
+# RViz's default background (Global Options: Background Color) and the share of colourful
+# pixels (markers, scan) a view with a map in it must have.
+BACKGROUND = (48, 48, 48)
+MIN_MARKER_SHARE = 0.01
+MIN_HUE_SHARE = 0.001
+
+
+class ScreenshotError(Exception):
+    """A reason the screenshot cannot be taken."""
+
+
+# ---------------------------------------------------------------------------------------
+# What a screenshot must show: pure numpy, used by `check` and by the unit tests.
+
+def find_view(rgb: np.ndarray, background=BACKGROUND, tolerance: int = 6):
+    """Return (top, bottom, left, right) of the 3D view: the box of background pixels.
+
+    The view is the one large area painted in RViz's background colour; the panels around
+    it are light. Rows and columns count as view when a tenth of them is background.
+    """
+    diff = np.abs(rgb[:, :, :3].astype(np.int16) - np.array(background, np.int16))
+    is_background = np.all(diff <= tolerance, axis=2)
+    rows = np.flatnonzero(is_background.mean(axis=1) > 0.1)
+    cols = np.flatnonzero(is_background.mean(axis=0) > 0.1)
+    if rows.size == 0 or cols.size == 0:
+        raise ScreenshotError('no RViz 3D view (background %s) in the image' % (background,))
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def frame_stats(rgb: np.ndarray) -> dict:
+    """Measure an RViz frame: where the view is and how much of it the markers cover.
+
+    Colourful pixels (max - min channel > 60) are the markers and the LaserScan display: the
+    grid, the background and the panels are grey. Their hues are binned in 12 bins of 30
+    degrees; `hues` lists the bins holding at least MIN_HUE_SHARE of the view.
+    """
+    top, bottom, left, right = find_view(rgb)
+    view = rgb[top:bottom, left:right, :3].astype(np.int16)
+    high = view.max(axis=2)
+    low = view.min(axis=2)
+    colourful = (high - low) > 60
+    pixels = view.shape[0] * view.shape[1]
+    r, g, b = (view[:, :, i][colourful].astype(float) for i in range(3))
+    chroma = (high - low)[colourful].astype(float)
+    hue = np.degrees(np.arctan2(np.sqrt(3.0) * (g - b), 2 * r - g - b)) % 360.0
+    counts = np.bincount((hue // 30).astype(int) % 12, minlength=12)
+    hues = [int(i * 30) for i in range(12) if counts[i] >= MIN_HUE_SHARE * pixels]
+    return {
+        'size': (rgb.shape[1], rgb.shape[0]),
+        'view': (left, top, right - left, bottom - top),
+        'view_share': pixels / float(rgb.shape[0] * rgb.shape[1]),
+        'marker_share': float(colourful.sum()) / pixels,
+        'hues': hues,
+        'distinct_levels': int(len(np.unique(view.reshape(-1, 3), axis=0))),
+        'mean_chroma': float(chroma.mean()) if chroma.size else 0.0,
+    }
+
+
+def map_frame_problems(rgb: np.ndarray) -> list:
+    """Return why rgb is not an RViz frame with a map and a trajectory in it ([] if it is)."""
+    try:
+        stats = frame_stats(rgb)
+    except ScreenshotError as err:
+        return [str(err)]
+    problems = []
+    if stats['size'][0] < 800 or stats['size'][1] < 600:
+        problems.append('image %dx%d is smaller than an RViz window' % stats['size'])
+    if stats['view_share'] < 0.3:
+        problems.append('the 3D view covers only %.0f%% of the image'
+                        % (100 * stats['view_share']))
+    if stats['marker_share'] < MIN_MARKER_SHARE:
+        problems.append('markers cover %.2f%% of the view (blank, or just the grid)'
+                        % (100 * stats['marker_share']))
+    if stats['marker_share'] > 0.8:
+        problems.append('markers cover %.0f%% of the view: not a map'
+                        % (100 * stats['marker_share']))
+    if len(stats['hues']) < 2:
+        problems.append('only %d marker colour(s) in view: need the map points and the '
+                        'trajectory' % len(stats['hues']))
+    return problems
+
+
+def load_png(path):
+    """Load an image as an RGB uint8 array (PIL)."""
+    from PIL import Image
+    with Image.open(path) as image:
+        return np.asarray(image.convert('RGB'))
+
+
+# ---------------------------------------------------------------------------------------
+# The last marker on a topic, decoded cheaply from its serialised bytes.
+
+def marker_points(buff: bytes) -> np.ndarray:
+    """Return the (N, 3) points of a serialised visualization_msgs/Marker."""
+    offset = 12                                     # header seq, stamp
+    for _ in range(2):                              # header.frame_id, ns
+        (length,) = struct.unpack_from('<I', buff, offset)
+        offset += 4 + length
+    # id, type, action; pose and scale; color; lifetime; frame_locked
+    offset += 3 * 4 + 10 * 8 + 4 * 4 + 2 * 4 + 1
+    (count,) = struct.unpack_from('<I', buff, offset)
+    offset += 4
+    return np.frombuffer(buff, '<f8', count * 3, offset).reshape(count, 3)
+
+
+class _Monitor:
+    """Watch /clock and the two markers from inside the tool (a rospy node)."""
+
+    def __init__(self, with_markers=True):
+        import rospy
+        from rosgraph_msgs.msg import Clock
+        self._rospy = rospy
+        rospy.init_node('lab3_screenshot', anonymous=True, disable_signals=True)
+        self.clock = None
+        self.clock_wall = time.time()
+        self.markers = {}
+        self.marker_wall = {}
+        self.subs = [rospy.Subscriber('/clock', Clock, self._on_clock, queue_size=1)]
+        if with_markers:
+            for topic in ('points', 'robot_positions'):
+                self.subs.append(rospy.Subscriber(topic, rospy.AnyMsg, self._on_marker,
+                                                  callback_args=topic, queue_size=1))
+
+    def _on_clock(self, msg):
+        if self.clock is None or msg.clock != self.clock:
+            self.clock = msg.clock
+            self.clock_wall = time.time()
+
+    def _on_marker(self, msg, topic):
+        self.markers[topic] = msg._buff
+        self.marker_wall[topic] = time.time()
+
+    def points(self, topic):
+        buff = self.markers.get(topic)
+        return marker_points(buff) if buff else np.zeros((0, 3))
+
+
+# ---------------------------------------------------------------------------------------
+# Processes: a display, a master, the nodes; stopped by their own ids.
+
+def _free_display(first=FIRST_DISPLAY):
+    for number in range(first, first + 50):
+        if not (os.path.exists('/tmp/.X%d-lock' % number)
+                or os.path.exists('/tmp/.X11-unix/X%d' % number)):
+            return number
+    raise ScreenshotError('no free X display number from :%d' % first)
+
+
+def _free_port(first=FIRST_PORT):
+    for port in range(first, first + 100):
+        with socket.socket() as sock:
+            try:
+                sock.bind(('localhost', port))
+            except OSError:
+                continue
+            return port
+    raise ScreenshotError('no free TCP port from %d for a ROS master' % first)
+
+
+class Session:
+    """A private display and ROS master with the processes started in it."""
+
+    def __init__(self, visible=False, log_dir=None, quiet=False):
+        self.visible = visible
+        self.quiet = quiet
+        self.log_dir = log_dir or tempfile.mkdtemp(prefix='lab3_screenshot.')
+        self.procs = []
+        self.env = dict(os.environ)
+        self.env['PATH'] = '/usr/bin:/bin:' + self.env.get('PATH', '')
+
+    def __enter__(self):
+        if not self.visible:
+            self._start_display()
+        elif not self.env.get('DISPLAY'):
+            raise ScreenshotError('--visible needs a desktop ($DISPLAY is not set)')
+        self.env['LIBGL_ALWAYS_SOFTWARE'] = '1' if not self.visible else \
+            self.env.get('LIBGL_ALWAYS_SOFTWARE', '0')
+        port = _free_port()
+        self.env['ROS_MASTER_URI'] = 'http://localhost:%d' % port
+        os.environ['ROS_MASTER_URI'] = self.env['ROS_MASTER_URI']
+        self.start('roscore', ['roscore', '-p', str(port)])
+        self._wait(lambda: self._master_up(port), 20, 'the ROS master on port %d' % port)
+        return self
+
+    def __exit__(self, *exc):
+        self.stop_all()
+
+    def _start_display(self):
+        for _ in range(5):
+            number = _free_display()
+            proc = self.start('xvfb', ['Xvfb', ':%d' % number, '-screen', '0',
+                                       '%dx%dx24' % SCREEN, '-nolisten', 'tcp'])
+            socket_path = '/tmp/.X11-unix/X%d' % number
+            deadline = time.time() + 10
+            while time.time() < deadline and proc.poll() is None \
+                    and not os.path.exists(socket_path):
+                time.sleep(0.1)
+            if proc.poll() is None and os.path.exists(socket_path):
+                self.env['DISPLAY'] = ':%d' % number
+                return
+            self.stop(proc)
+        raise ScreenshotError('cannot start Xvfb (log: %s/xvfb.log)' % self.log_dir)
+
+    @staticmethod
+    def _master_up(port):
+        with socket.socket() as sock:
+            return sock.connect_ex(('localhost', port)) == 0
+
+    @staticmethod
+    def _wait(ready, timeout, what):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            if ready():
+                return
+            time.sleep(0.2)
+        raise ScreenshotError('timed out waiting for %s' % what)
+
+    def start(self, name, cmd, stdin=subprocess.DEVNULL):
+        """Start cmd in the session; its output goes to LOG_DIR/name.log."""
+        log = open(os.path.join(self.log_dir, name + '.log'), 'ab')
+        proc = subprocess.Popen(cmd, env=self.env, cwd=TOP, stdin=stdin, stdout=log,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+        proc.lab3_name = name
+        self.procs.append(proc)
+        return proc
+
+    def run(self, cmd, timeout=30):
+        """Run a short command in the session; return its stdout."""
+        done = subprocess.run(cmd, env=self.env, cwd=TOP, stdin=subprocess.DEVNULL,
+                              capture_output=True, timeout=timeout)
+        if done.returncode != 0:
+            raise ScreenshotError('%s failed: %s' % (' '.join(cmd),
+                                                     done.stderr.decode().strip()[-300:]))
+        return done.stdout.decode()
+
+    def stop(self, proc, timeout=10):
+        """Stop one process (and its process group) with SIGINT, then SIGTERM, SIGKILL."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if proc.poll() is not None:
+                break
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                continue
+        if proc in self.procs:
+            self.procs.remove(proc)
+
+    def stop_all(self):
+        for proc in reversed(list(self.procs)):
+            self.stop(proc)
+
+    def log_tail(self, name, lines=15):
+        try:
+            with open(os.path.join(self.log_dir, name + '.log'), errors='replace') as f:
+                return ''.join(f.readlines()[-lines:])
+        except OSError:
+            return ''
+
+    def rviz_window(self):
+        """Return the X id of RViz's main window, or None while it is not mapped."""
+        try:
+            tree = self.run(['xwininfo', '-root', '-children'], timeout=10)
+        except (ScreenshotError, subprocess.TimeoutExpired):
+            return None
+        best = None
+        for match in re.finditer(r'^\s*(0x[0-9a-f]+) "([^"]*RViz[^"]*)".*?(\d+)x(\d+)',
+                                 tree, re.M):
+            area = int(match.group(3)) * int(match.group(4))
+            if area > 100 * 100 and (best is None or area > best[1]):
+                best = (match.group(1), area)
+        return best[0] if best else None
+
+    def capture(self, window, out):
+        """Write the window's pixels to out (PNG) atomically."""
+        os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+        tmp = '%s.tmp.png' % out
+        self.run(['import', '-window', window, tmp], timeout=60)
+        os.replace(tmp, out)
+
+
+# ---------------------------------------------------------------------------------------
+# The two runs.
+
+def _say(msg):
+    print('screenshot: %s' % msg, file=sys.stderr, flush=True)
+
+
+def _node_cmd(script, *args):
+    # The script itself rather than rosrun: a workspace laid inside the package makes
+    # rosrun see several copies of each script and ask which one to run.
+    return [os.path.join(TOP, 'scripts', script)] + list(args)
+
+
+def _package_name():
+    with open(os.path.join(TOP, 'package.xml'), encoding='utf-8') as f:
+        return re.search(r'<name>\s*([^<\s]+)\s*</name>', f.read()).group(1)
+
+
+def _start_rviz(session, config):
+    rviz = session.start('rviz', ['rviz', '-d', config])
+    session._wait(lambda: rviz.poll() is not None or session.rviz_window(), 90,
+                  'the RViz window')
+    if rviz.poll() is not None:
+        raise ScreenshotError('RViz exited at start:\n%s' % session.log_tail('rviz'))
+    return rviz
+
+
+def _finish(session, monitor, rviz, out, settle):
+    """Wait for the last marker to settle and RViz to draw it; capture; report."""
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        last = max(monitor.marker_wall.values() or [0.0])
+        if time.time() - last > settle:
+            break
+        time.sleep(0.5)
+    time.sleep(settle)
+    if rviz.poll() is not None:
+        raise ScreenshotError('RViz died during the run:\n%s' % session.log_tail('rviz'))
+    window = session.rviz_window()
+    if window is None:
+        raise ScreenshotError('the RViz window is gone')
+    session.capture(window, out)
+    points = monitor.points('points')
+    trajectory = monitor.points('robot_positions')
+    length = float(np.linalg.norm(np.diff(trajectory[:, :2], axis=0), axis=1).sum()) \
+        if len(trajectory) > 1 else 0.0
+    return {'map_points': len(points), 'trajectory_points': len(trajectory),
+            'trajectory_length': length}
+
+
+def run_fer(args, session):
+    """Replay the FER bag into the nodes and RViz; capture the accumulated map."""
+    import rosbag
+    bag_path = os.path.abspath(args.bag)
+    if not os.path.isfile(bag_path):
+        raise ScreenshotError('no bag %s (make data builds it)' % args.bag)
+    with rosbag.Bag(bag_path) as bag:
+        duration = bag.get_end_time() - bag.get_start_time()
+    session.run(['rosparam', 'set', '/use_sim_time', 'true'])
+    monitor = _Monitor()
+    nodes = [
+        session.start('trajectory', _node_cmd('trajectory_visualization.py')),
+        session.start('mapping', _node_cmd('laserscan_to_points.py', 'scan:=/scan_front',
+                                           '_accumulate_points:=true')),
+    ]
+    rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3.rviz'))
+    time.sleep(3)
+    for node in nodes:
+        if node.poll() is not None:
+            raise ScreenshotError('%s exited at start:\n%s'
+                                  % (node.lab3_name, session.log_tail(node.lab3_name)))
+    _say('replaying %s (%.0f s of data) at %gx' % (args.bag, duration, args.rate))
+    play = session.start('play', ['rosbag', 'play', '--clock', '-q', '-r', str(args.rate),
+                                  bag_path])
+    start = time.time()
+    expected = duration / args.rate
+    last_report = 0.0
+    while play.poll() is None:
+        time.sleep(0.5)
+        if time.time() - last_report > 10:
+            last_report = time.time()
+            _say('  %3.0f%% (%d map points so far)'
+                 % (min(100.0, 100.0 * (time.time() - start) / expected),
+                    len(monitor.points('points'))))
+        if time.time() - start > 3 * expected + 60:
+            raise ScreenshotError('the replay takes far longer than %.0f s' % expected)
+    if play.returncode != 0:
+        raise ScreenshotError('rosbag play failed:\n%s' % session.log_tail('play'))
+    return _finish(session, monitor, rviz, args.out, settle=3.0)
+
+
+def run_stage(args, session):
+    """Explore the Stage stand-in with the autopilot and RViz; capture the map."""
+    launch = ['roslaunch', _package_name(), 'stage.launch', 'rviz:=false', 'autopilot:=true',
+              'speedup:=%g' % args.speedup, 'duration:=%g' % args.duration]
+    monitor = _Monitor()
+    rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3_stage.rviz'))
+    _say('exploring Stage for %g s of sim time at %gx' % (args.duration, args.speedup))
+    sim = session.start('stage', launch)
+    start = time.time()
+    expected = args.duration / args.speedup
+    last_report = 0.0
+    while True:
+        time.sleep(0.5)
+        if sim.poll() is not None:
+            break
+        clock = monitor.clock.to_sec() if monitor.clock is not None else 0.0
+        if monitor.clock is not None and time.time() - monitor.clock_wall > 5.0:
+            break                                   # the simulator stopped
+        if clock >= args.duration:
+            break
+        if time.time() - last_report > 10:
+            last_report = time.time()
+            _say('  sim time %.0f / %g s (%d map points so far)'
+                 % (clock, args.duration, len(monitor.points('points'))))
+        if time.time() - start > 3 * expected + 90:
+            raise ScreenshotError('the exploration takes far longer than %.0f s' % expected)
+    stats = _finish(session, monitor, rviz, args.out, settle=2.0)
+    return stats
+
+
+def check(paths):
+    """Print each PNG's measurements; return the number of PNGs that fail."""
+    failures = 0
+    for path in paths:
+        try:
+            rgb = load_png(path)
+        except OSError as err:
+            print('%s: cannot read: %s' % (path, err))
+            failures += 1
+            continue
+        problems = map_frame_problems(rgb)
+        if problems:
+            failures += 1
+            print('%s: NOT a map frame: %s' % (path, '; '.join(problems)))
+        else:
+            stats = frame_stats(rgb)
+            print('%s: ok, %dx%d, view %dx%d, markers cover %.1f%% of the view, hues %s'
+                  % ((path,) + stats['size'] + stats['view'][2:]
+                     + (100 * stats['marker_share'], stats['hues'])))
+    return failures
+
+
+def main(argv=None):
+    """Parse the command line and take the screenshots."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    sub = parser.add_subparsers(dest='what', required=True)
+    for name, default_out in (('fer', 'media/map_fer.png'), ('stage', 'media/map_stage.png')):
+        one = sub.add_parser(name)
+        one.add_argument('--out', default=os.path.join(TOP, default_out))
+        one.add_argument('--visible', action='store_true',
+                         help='RViz on $DISPLAY instead of a private Xvfb')
+        one.add_argument('--log-dir', help='where the processes\' logs go')
+        if name == 'fer':
+            one.add_argument('--bag', default=os.path.join(TOP, 'data',
+                                                           'fer-bc-ground-floor.bag'))
+            one.add_argument('--rate', type=float, default=4.0,
+                             help='rosbag play rate (default 4)')
+        else:
+            one.add_argument('--duration', type=float, default=240.0,
+                             help='sim seconds of exploration (default 240)')
+            one.add_argument('--speedup', type=float, default=4.0,
+                             help='simulator speed-up (default 4)')
+    one = sub.add_parser('check')
+    one.add_argument('png', nargs='+')
+    args = parser.parse_args(argv)
+    if args.what == 'check':
+        return 1 if check(args.png) else 0
+    runner = run_fer if args.what == 'fer' else run_stage
+    started = time.time()
+    try:
+        with Session(visible=args.visible, log_dir=args.log_dir) as session:
+            stats = runner(args, session)
+    except (ScreenshotError, OSError, subprocess.SubprocessError) as err:
+        print('screenshot: %s' % err, file=sys.stderr)
+        return 1
+    problems = map_frame_problems(load_png(args.out))
+    print('Wrote %s: %d map points, trajectory of %d positions (%.1f m), in %.0f s'
+          % (os.path.relpath(args.out), stats['map_points'], stats['trajectory_points'],
+             stats['trajectory_length'], time.time() - started))
+    if problems:
+        print('screenshot: %s does not look like a map: %s' % (args.out, '; '.join(problems)),
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
