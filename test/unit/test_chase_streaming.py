@@ -1,0 +1,185 @@
+"""The streaming bag reader and writer used by process_turtle_chase.py (bagio additions).
+
+Its order must be exactly rosbag's read_messages order, on every kind of bag.
+"""
+import os
+import shutil
+import struct
+
+import genpy
+import pytest
+import rosbag
+from geometry_msgs.msg import Point
+from std_msgs.msg import String
+
+from lab3_0036465831 import bagio, turtlesim
+from lab3_0036465831.errors import Lab3Error
+
+REAL_BAG = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..', 'shared',
+                                        'data', 'real', 'turtle_tf_chase_2014-03-31.bag'))
+
+
+def write_bag(path, times, compression='none', chunk_threshold=1024):
+    """Write /a (turtlesim/Pose), /b (Point) and /c (String) messages at the given times."""
+    pose = turtlesim.pose_class()
+    with rosbag.Bag(str(path), 'w', compression=compression,
+                    chunk_threshold=chunk_threshold) as bag:
+        for index, (topic, t_ns) in enumerate(times):
+            t = genpy.Time(*divmod(t_ns, 10**9))
+            if topic == '/a':
+                bag.write(topic, pose(x=index, y=-index), t)
+            elif topic == '/b':
+                bag.write(topic, Point(x=index, y=0.5), t)
+            else:
+                bag.write(topic, String(data='message %d' % index), t)
+    return path
+
+
+def with_ties(count=3000):
+    """Three topics, several messages per record time, ties across chunk boundaries."""
+    base = 1699192800 * 10**9
+    topics = ('/a', '/b', '/c', '/b', '/a')
+    return [(topics[i % 5], base + (i // 7) * 1000) for i in range(count)]
+
+
+def streamed(path, topics):
+    with bagio.open_bag_streaming(str(path)) as bag:
+        connections = bagio.bag_connections(bag, topics)
+        return [(m.topic, m.time, m.data, m.datatype, m.md5sum)
+                for m in bagio.stream_raw_messages(bag, connections)]
+
+
+def through_rosbag(path, topics):
+    with rosbag.Bag(str(path)) as bag:
+        return [(topic, t, raw[1], raw[0], raw[2])
+                for topic, raw, t in bag.read_messages(topics=topics, raw=True)]
+
+
+@pytest.mark.parametrize('compression', ['none', 'bz2', 'lz4'])
+@pytest.mark.parametrize('topics', [['/a', '/b', '/c'], ['/a', '/b'], ['/b']])
+def test_stream_order_is_rosbags_with_ties_and_many_chunks(tmp_path, compression, topics):
+    path = write_bag(tmp_path / 'ties.bag', with_ties(), compression)
+    with rosbag.Bag(str(path)) as bag:
+        assert bag.get_compression_info().compression == compression
+        assert len(bag._chunks) > 20
+    expected = through_rosbag(path, topics)
+    assert len(expected) > 1000
+    assert streamed(path, topics) == expected
+
+
+def test_stream_falls_back_to_rosbag_when_chunks_overlap_in_time(tmp_path):
+    base = 1699192800 * 10**9
+    times = [('/a' if i % 2 else '/b', base + ((i * 7919) % 1000) * 10**6) for i in range(2000)]
+    path = write_bag(tmp_path / 'shuffled.bag', times)
+    with rosbag.Bag(str(path)) as bag:
+        assert not bagio._chunks_in_time_order(bag._chunks)
+    assert streamed(path, ['/a', '/b']) == through_rosbag(path, ['/a', '/b'])
+
+
+def test_stream_accepts_topics_without_the_leading_slash(tmp_path):
+    path = write_bag(tmp_path / 'ties.bag', with_ties(200))
+    assert streamed(path, ['a']) == through_rosbag(path, ['/a'])
+
+
+def test_stream_reports_progress_up_to_one(tmp_path):
+    path = write_bag(tmp_path / 'ties.bag', with_ties())
+    fractions = []
+    with bagio.open_bag_streaming(str(path)) as bag:
+        list(bagio.stream_raw_messages(bag, bagio.bag_connections(bag, ['/a']),
+                                       fractions.append))
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0 and len(fractions) > 20
+
+
+def test_count_messages_uses_the_chunk_infos(tmp_path):
+    path = write_bag(tmp_path / 'ties.bag', with_ties(1000))
+    with bagio.open_bag_streaming(str(path)) as bag:
+        assert bagio.count_messages(bag, bagio.bag_connections(bag, ['/a'])) == 400
+        assert bagio.count_messages(bag, bagio.bag_connections(bag, ['/nothing'])) == 0
+
+
+@pytest.mark.skipif(not os.path.exists(REAL_BAG), reason='the real recording %s is absent '
+                    '(only in the development tree)' % REAL_BAG)
+def test_stream_order_on_a_real_recording_by_rosbag_record():
+    topics = ['/turtle1/pose', '/turtle2/pose', '/tf', '/rosout']
+    expected = through_rosbag(REAL_BAG, topics)
+    assert len(expected) == 1344 * 2 + 2688 + 10
+    assert streamed(REAL_BAG, topics) == expected
+
+
+def _field(name, value):
+    text = name + b'=' + value
+    return struct.pack('<I', len(text)) + text
+
+
+def _record(fields, data):
+    header = b''.join(_field(name, value) for name, value in fields)
+    return struct.pack('<I', len(header)) + header + struct.pack('<I', len(data)) + data
+
+
+def test_message_records_reads_every_header_layout_and_skips_connections():
+    time = struct.pack('<II', 1700000000, 5)
+    conn = struct.pack('<I', 3)
+    chunk = b''.join([
+        _record([(b'op', b'\x07'), (b'conn', conn), (b'topic', b'/a')], b'connection data'),
+        _record([(b'op', b'\x02'), (b'conn', conn), (b'time', time)], b'python'),
+        _record([(b'conn', conn), (b'op', b'\x02'), (b'time', time)], b'c++'),
+        _record([(b'time', time), (b'conn', conn), (b'op', b'\x02')], b'other'),
+        _record([(b'op', b'\x02'), (b'conn', conn), (b'time', time), (b'x', b'')], b'extra'),
+    ])
+    assert list(bagio._message_records(chunk)) == [
+        (3, 1700000000, 5, data) for data in (b'python', b'c++', b'other', b'extra')]
+
+
+def test_trimmed_writer_writes_a_complete_indexed_bag(tmp_path):
+    path = str(tmp_path / 'trimmed.bag')
+    with rosbag.Bag(path, 'w', chunk_threshold=4096) as bag:
+        for index in range(5000):
+            bag.write('/p' if index % 2 else '/q', Point(x=index), genpy.Time(100, index))
+            bagio.trim_write_index(bag, every=500)
+            assert sum(len(entries) for entries in bag._connection_indexes.values()) < 500
+    with rosbag.Bag(path) as bag:
+        assert bag.get_message_count() == 5000
+        assert [msg.x for _, msg, _ in bag.read_messages()] == list(range(5000))
+
+
+def test_open_bag_streaming_errors(tmp_path, monkeypatch):
+    with pytest.raises(Lab3Error, match='no such file'):
+        bagio.open_bag_streaming(str(tmp_path / 'missing.bag'))
+    with pytest.raises(Lab3Error, match='is a directory'):
+        bagio.open_bag_streaming(str(tmp_path))
+    empty = tmp_path / 'empty.bag'
+    empty.write_bytes(b'')
+    with pytest.raises(Lab3Error, match='empty'):
+        bagio.open_bag_streaming(str(empty))
+    text = tmp_path / 'notes.bag'
+    text.write_text('not a bag\n' * 100)
+    with pytest.raises(Lab3Error, match='not a readable bag file|cannot open bag'):
+        bagio.open_bag_streaming(str(text))
+    good = write_bag(tmp_path / 'good.bag', with_ties(100))
+    monkeypatch.setattr(os, 'access', lambda path, mode: False)
+    with pytest.raises(Lab3Error, match='permission denied'):
+        bagio.open_bag_streaming(str(good))
+
+
+def test_open_bag_streaming_says_how_to_reindex(tmp_path):
+    source = str(tmp_path / 'recording.bag')
+    copy = str(tmp_path / 'killed.bag')
+    bag = rosbag.Bag(source, 'w', chunk_threshold=1024)
+    for index in range(200):
+        bag.write('/a', Point(x=index), genpy.Time(100, index))
+    bag.flush()
+    shutil.copyfile(source, copy)  # what a killed recorder leaves: no index
+    bag.close()
+    with pytest.raises(Lab3Error, match='not indexed.*rosbag reindex'):
+        bagio.open_bag_streaming(copy)
+
+
+def test_damaged_chunk_is_a_clear_error(tmp_path):
+    path = write_bag(tmp_path / 'damaged.bag', with_ties(2000), 'bz2', chunk_threshold=64 * 1024)
+    with rosbag.Bag(str(path)) as bag:
+        header = bag._chunk_headers[bag._chunks[0].pos]
+    with open(str(path), 'r+b') as bag_file:
+        bag_file.seek(header.data_pos + header.compressed_size // 2)
+        bag_file.write(b'\x00' * 64)
+    with pytest.raises(Lab3Error, match='damaged chunk'):
+        streamed(path, ['/a'])
