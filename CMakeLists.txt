@@ -11,14 +11,17 @@ generate_messages(DEPENDENCIES std_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(PROGRAMS
+  scripts/autopilot.py
   scripts/laserscan_to_points.py
   scripts/laserscan_to_points_task3.py
   scripts/process_turtle_chase.py
+  scripts/stage_sim.py
+  scripts/teleop_keyboard.py
   scripts/trajectory_visualization.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
-install(DIRECTORY bags launch media rviz
+install(DIRECTORY bags launch media rviz worlds
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
 )
 
