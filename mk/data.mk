@@ -13,3 +13,6 @@ $(FER_BAG): $(FER_BAG_SOURCES)
 	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
 	@mkdir -p $(DATA)
 	$(RUN) python3 tools/make_fer_bag.py --output $@
+
+answers: $(FER_BAG) ## write media/answers.md from the FER bag and the JMBAG in the package name
+	$(RUN) python3 tools/make_answers.py --bag $(FER_BAG) --output media/answers.md

@@ -1,0 +1,432 @@
+"""The answer sheet: the written answers of Tasks 2-4, computed from the bags.
+
+:func:`analyse_bag` reads what the questions ask about (the tf tree, the fixed base-to-laser
+transform, the laser scan topic, its frame id and beam geometry, how long the robot stands
+still) and :func:`render` writes the answers, every value and command line built from those
+facts and the JMBAG, nothing typed in.
+
+The robot frame is the parent of the scan's frame (the laser is mounted on the robot base);
+the fixed (world) frame is the root of the tf tree. The same rules read a Stage recording.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
+
+from lab3_0036465831.errors import Lab3Error
+
+SCAN_TYPE = 'sensor_msgs/LaserScan'
+TF_TOPICS = ('/tf', '/tf_static')
+# A pose counts as unchanged when it moves less than this (metres, radians).
+_STILL_TOLERANCE = 1e-9
+
+
+class Transform(NamedTuple):
+    """A transform's values: translation (x, y, z) and rotation quaternion (x, y, z, w)."""
+
+    translation: Tuple[float, float, float]
+    rotation: Tuple[float, float, float, float]
+
+
+class BagFacts(NamedTuple):
+    """What the answer sheet needs from a bag.
+
+    Attributes:
+        bag_name: the bag's file name (as the commands use it).
+        parents: child frame -> parent frame, every edge of the tf tree.
+        static_edges: the (parent, child) edges published on /tf_static.
+        static_transforms: (parent, child) -> the /tf_static transform's values.
+        scan_topic: the LaserScan topic; scan_frame: its messages' frame id.
+        angle_mins, angle_increments: the first ``count`` scans' values, in bag order.
+        beam_count: beams in the first scan.
+        still_seconds: how long the robot frame stays put in the fixed frame at the start.
+        duration: the bag's length in seconds.
+    """
+
+    bag_name: str
+    parents: Dict[str, str]
+    static_edges: Tuple[Tuple[str, str], ...]
+    static_transforms: Dict[Tuple[str, str], Transform]
+    scan_topic: str
+    scan_frame: str
+    angle_mins: Tuple[float, ...]
+    angle_increments: Tuple[float, ...]
+    beam_count: int
+    still_seconds: float
+    duration: float
+
+    @property
+    def frames(self) -> List[str]:
+        """Every frame of the tree, root first, then by depth and name."""
+        names = set(self.parents) | set(self.parents.values())
+        return sorted(names, key=lambda name: (len(self.chain(name)), name))
+
+    @property
+    def roots(self) -> List[str]:
+        """Frames without a parent."""
+        return sorted(set(self.parents.values()) - set(self.parents))
+
+    @property
+    def root(self) -> str:
+        """The world frame: the one root of the tree."""
+        roots = self.roots
+        if len(roots) != 1:
+            raise Lab3Error('%s: the tf tree has %d roots (%s), not one'
+                            % (self.bag_name, len(roots), ', '.join(roots)))
+        return roots[0]
+
+    @property
+    def leaves(self) -> List[str]:
+        """Frames without children."""
+        return sorted(set(self.parents) - set(self.parents.values()))
+
+    def children(self, frame: str) -> List[str]:
+        """The frames whose parent is ``frame``."""
+        return sorted(child for child, parent in self.parents.items() if parent == frame)
+
+    def chain(self, frame: str) -> List[str]:
+        """The frames from the root down to ``frame``."""
+        chain = [frame]
+        while chain[-1] in self.parents:
+            chain.append(self.parents[chain[-1]])
+            if len(chain) > len(self.parents) + 1:
+                raise Lab3Error('%s: the tf tree has a cycle through %s' % (self.bag_name, frame))
+        return chain[::-1]
+
+    @property
+    def robot_frame(self) -> str:
+        """The robot base frame: the parent of the scan's frame."""
+        if self.scan_frame not in self.parents:
+            raise Lab3Error('%s: the scan frame %s is not in the tf tree'
+                            % (self.bag_name, self.scan_frame))
+        return self.parents[self.scan_frame]
+
+
+def jmbag_from_package(name: str) -> str:
+    """Return the JMBAG in a package name ``lab3_<JMBAG>``."""
+    match = re.fullmatch(r'lab3_([0-9]{2,})', name)
+    if not match:
+        raise Lab3Error('package name %r is not lab3_<JMBAG>' % name)
+    return match.group(1)
+
+
+def j_of(jmbag: str) -> int:
+    """Return j, the last two digits of the JMBAG plus 100 (Task 3 c)."""
+    if not re.fullmatch(r'[0-9]{2,}', jmbag):
+        raise Lab3Error('JMBAG must be digits, got %r' % jmbag)
+    return int(jmbag[-2:]) + 100
+
+
+def package_name(package_xml: str) -> str:
+    """Return the <name> of a package.xml."""
+    try:
+        with open(package_xml, encoding='utf-8') as stream:
+            match = re.search(r'<name>\s*([^<\s]+)\s*</name>', stream.read())
+    except OSError as err:
+        raise Lab3Error('cannot read %s: %s' % (package_xml, err.strerror)) from err
+    if not match:
+        raise Lab3Error('%s has no <name>' % package_xml)
+    return match.group(1)
+
+
+def _strip(frame: str) -> str:
+    return frame.lstrip('/')
+
+
+def _transform_values(transform) -> Transform:
+    translation = transform.translation
+    rotation = transform.rotation
+    return Transform((translation.x, translation.y, translation.z),
+                     (rotation.x, rotation.y, rotation.z, rotation.w))
+
+
+def analyse_bag(bag, bag_name: str, count: int) -> BagFacts:
+    """Read the facts of an open ``rosbag.Bag``.
+
+    Args:
+        bag: the open bag.
+        bag_name: its file name, for the commands and messages.
+        count: how many scans' angle_min and angle_increment to read (j).
+
+    Raises:
+        Lab3Error: no LaserScan topic, more than one, no tf, or fewer than ``count`` scans.
+    """
+    topics = bag.get_type_and_topic_info().topics
+    scan_topics = sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
+    if len(scan_topics) != 1:
+        raise Lab3Error('%s has %d LaserScan topics (%s); one expected'
+                        % (bag_name, len(scan_topics), ', '.join(scan_topics) or 'none'))
+    scan_topic = scan_topics[0]
+    if topics[scan_topic].message_count < count:
+        raise Lab3Error('%s has only %d messages on %s, fewer than j = %d'
+                        % (bag_name, topics[scan_topic].message_count, scan_topic, count))
+    tf_topics = [topic for topic in TF_TOPICS if topic in topics]
+    if not tf_topics:
+        raise Lab3Error('%s has no /tf or /tf_static' % bag_name)
+    parents: Dict[str, str] = {}
+    static_edges = set()
+    static_transforms: Dict[Tuple[str, str], Transform] = {}
+    dynamic_poses: Dict[Tuple[str, str], List[tuple]] = {}
+    for topic, message, _ in bag.read_messages(topics=tf_topics):
+        for transform in message.transforms:
+            edge = (_strip(transform.header.frame_id), _strip(transform.child_frame_id))
+            parents[edge[1]] = edge[0]
+            if topic == '/tf_static':
+                static_edges.add(edge)
+                static_transforms[edge] = _transform_values(transform.transform)
+            else:
+                dynamic_poses.setdefault(edge, []).append(
+                    (transform.header.stamp.to_sec(), _transform_values(transform.transform)))
+    angle_mins = []
+    angle_increments = []
+    scan_frame = None
+    beam_count = 0
+    for _, scan, _ in bag.read_messages(topics=[scan_topic]):
+        if scan_frame is None:
+            scan_frame = scan.header.frame_id
+            beam_count = len(scan.ranges)
+        angle_mins.append(scan.angle_min)
+        angle_increments.append(scan.angle_increment)
+        if len(angle_mins) == count:
+            break
+    facts = BagFacts(bag_name, parents, tuple(sorted(static_edges)), static_transforms,
+                     scan_topic, scan_frame, tuple(angle_mins), tuple(angle_increments),
+                     beam_count, 0.0, bag.get_end_time() - bag.get_start_time())
+    robot_edge = (facts.parents.get(facts.robot_frame), facts.robot_frame)
+    still = _still_seconds(dynamic_poses.get(robot_edge, []), bag.get_start_time())
+    return facts._replace(still_seconds=still)
+
+
+def _still_seconds(poses: Sequence[tuple], start: float) -> float:
+    """Seconds from the bag's start to the first pose that differs from the first pose."""
+    if not poses:
+        return 0.0
+    first = poses[0][1]
+    for stamp, pose in poses:
+        moved = max(abs(a - b) for a, b in zip(first.translation + first.rotation,
+                                                 pose.translation + pose.rotation))
+        if moved > _STILL_TOLERANCE:
+            return stamp - start
+    return poses[-1][0] - start
+
+
+def read_bag_facts(path: str, count: int) -> BagFacts:
+    """Open a bag file and read its facts (see :func:`analyse_bag`)."""
+    from lab3_0036465831.bagio import open_bag
+
+    with open_bag(path) as bag:
+        return analyse_bag(bag, os.path.basename(path), count)
+
+
+def _number(value: float) -> str:
+    """Format a value as rostopic echo prints it (Python's repr), -0.0 as 0.0."""
+    return repr(value + 0.0)
+
+
+def _vector(values: Sequence[float]) -> str:
+    return '(%s)' % ', '.join(_number(v) for v in values)
+
+
+def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform]:
+    """The fixed robot-to-laser transform (from /tf_static)."""
+    edge = (facts.robot_frame, facts.scan_frame)
+    if edge not in facts.static_transforms:
+        raise Lab3Error('%s: %s -> %s is not on /tf_static' % ((facts.bag_name,) + edge))
+    return edge[0], edge[1], facts.static_transforms[edge]
+
+
+def _yaw_degrees(rotation: Sequence[float]) -> float:
+    return math.degrees(2.0 * math.atan2(rotation[2], rotation[3]))
+
+
+def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
+           stage_source: str) -> str:
+    """Return the answer sheet (Markdown).
+
+    Args:
+        package: the catkin package (``lab3_<JMBAG>``).
+        jmbag: the JMBAG.
+        fer: the facts of fer-bc-ground-floor.bag.
+        stage: the facts of a Stage recording (or of the Stage conventions).
+        stage_source: where the Stage facts come from, for the sheet.
+    """
+    j = j_of(jmbag)
+    bag = fer.bag_name
+    root = fer.root
+    robot = fer.robot_frame
+    parent, laser, mount = _static_mount(fer)
+    angle_min = fer.angle_mins[0]
+    angle_increment = fer.angle_increments[0]
+    constant = len(set(fer.angle_mins)) == 1 and len(set(fer.angle_increments)) == 1
+    angle_j = angle_min + j * angle_increment
+    skip = int(math.floor(fer.still_seconds))
+    scan_remap = fer.scan_topic
+    stage_scan = stage.scan_topic.lstrip('/')
+    stage_root = stage.root
+    stage_robot = stage.robot_frame
+    trajectory = 'rosrun %s trajectory_visualization.py' % package
+    points = 'rosrun %s laserscan_to_points.py' % package
+    lines = [
+        '# Lab 3 answers: %s' % package,
+        '',
+        'Generated by `tools/make_answers.py` from `%s`, the Stage answers from %s.'
+        % (bag, stage_source),
+        'Do not edit by hand: run `make answers` again.',
+        '',
+        '- JMBAG: %s' % jmbag,
+        '- j = last two digits + 100 = %s + 100 = **%d**' % (jmbag[-2:], j),
+        '',
+        '## Task 2: Visualizing the trajectory',
+        '',
+        '### a) Playing the bag, the tf tree',
+        '',
+        '```',
+        'rosparam set use_sim_time true',
+        'rosbag play --clock --start %d %s' % (skip, bag),
+        'rosrun rqt_tf_tree rqt_tf_tree',
+        '```',
+        '',
+        'The robot stands still for the first %.1f s of the bag (%.0f s long), hence'
+        % (fer.still_seconds, fer.duration),
+        '`--start %d`.' % skip,
+        '',
+        '- Frames in the tree: %s' % ', '.join('`%s`' % f for f in fer.frames),
+        '- Root (world) frame: `%s`' % root,
+        '- Its child frame: %s' % ', '.join('`%s`' % f for f in fer.children(root)),
+        '- Leaf frame (no children): %s' % ', '.join('`%s`' % f for f in fer.leaves),
+        '- The tree: %s' % ' -> '.join('`%s`' % f for f in fer.chain(laser)),
+        '',
+        '### b) The fixed transform between the vehicle base frame and the laser frame',
+        '',
+        '`%s -> %s`, published on `/tf_static`; `rosrun tf tf_echo %s %s` shows it:'
+        % (parent, laser, parent, laser),
+        '',
+        '- Translation (x, y, z) [m]: %s' % _vector(mount.translation),
+        '- Rotation quaternion (x, y, z, w): %s (yaw %s degrees)'
+        % (_vector(mount.rotation), _number(round(_yaw_degrees(mount.rotation), 9))),
+        '',
+        '### k) Trajectory visualization node for the bag',
+        '',
+        '```',
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root, robot),
+        '```',
+        '',
+        '### m) Trajectory visualization node for Stage',
+        '',
+        '```',
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, stage_root, stage_robot),
+        '```',
+        '',
+        'Stage\'s world frame is `%s` (tf %s); set it as the fixed frame in RViz too.'
+        % (stage_root, ' -> '.join('`%s`' % f for f in stage.chain(stage.scan_frame))),
+        '',
+        '## Task 3: Laser sensor visualization',
+        '',
+        '### b) The laser scan topic',
+        '',
+        '`%s` (type `%s`), found with `rosbag info %s`, which lists every topic with its'
+        % (fer.scan_topic, SCAN_TYPE, bag),
+        'message type; it is the only `%s` topic.' % SCAN_TYPE,
+        '',
+        '### c) j',
+        '',
+        'j = %d' % j,
+        '',
+        '### d) angle_min of the first j messages',
+        '',
+        '```',
+        'rostopic echo -b %s -n %d %s/angle_min' % (bag, j, fer.scan_topic),
+        '```',
+        '',
+        '- angle_min = %s rad (%s degrees)'
+        % (_number(angle_min), _number(round(math.degrees(angle_min), 9))),
+        '- angle_increment = %s rad (%s degrees)'
+        % (_number(angle_increment), _number(round(math.degrees(angle_increment), 9))),
+        '- Both are the same in all of the first %d messages: %s' % (j, 'yes' if constant
+                                                                    else 'no'),
+        '- Angle of the measurement with index j = %d: angle_min + %d * angle_increment = '
+        '%s rad (%s degrees)' % (j, j, _number(angle_j), _number(round(math.degrees(angle_j),
+                                                                         9))),
+        '- Each scan has %d measurements (indices 0 to %d).' % (fer.beam_count,
+                                                               fer.beam_count - 1),
+        '',
+        '### g) laserscan_to_points.py for the bag',
+        '',
+        'The node subscribes to `scan`; remap it to the bag\'s topic:',
+        '',
+        '```',
+        '%s scan:=%s' % (points, scan_remap),
+        'rosbag play --clock %s' % bag,
+        '```',
+        '',
+        '(The Task 3 version, kept as `laserscan_to_points_task3.py`, runs with the same '
+        'remapping.)',
+        '',
+        '### h) The frame id of the LaserScan messages',
+        '',
+        '`%s`, examined with' % fer.scan_frame,
+        '',
+        '```',
+        'rostopic echo -b %s -n 1 %s/header/frame_id' % (bag, fer.scan_topic),
+        '```',
+        '',
+        '### i) laserscan_to_points.py for Stage',
+        '',
+        '```',
+        '%s scan:=%s' % (points, stage_scan),
+        '```',
+        '',
+        '## Task 4: Mapping with known poses',
+        '',
+        '### f) Points in the fixed frame, the bag',
+        '',
+        '```',
+        '%s scan:=%s _fixed_frame_id:=%s' % (points, scan_remap, root),
+        '```',
+        '',
+        '### h) The map from the bag (map_fer.png)',
+        '',
+        '```',
+        'rosparam set use_sim_time true',
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root, robot),
+        '%s scan:=%s _fixed_frame_id:=%s _accumulate_points:=true _accumulate_every_n:=50'
+        % (points, scan_remap, root),
+        'rosbag play --clock %s' % bag,
+        '```',
+        '',
+        '### h) The map from Stage (map_stage.png) and its recording',
+        '',
+        '```',
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, stage_root, stage_robot),
+        '%s scan:=%s _fixed_frame_id:=%s _accumulate_points:=true _accumulate_every_n:=1'
+        % (points, stage_scan, stage_root),
+        'rosrun teleop_twist_keyboard teleop_twist_keyboard.py',
+        'rosbag record -o stage_exploration /tf /%s' % stage_scan,
+        '```',
+        '',
+    ]
+    return '\n'.join(lines)
+
+
+def stage_conventions() -> BagFacts:
+    """Return the Stage facts stage_ros gives (SPEC_NOTES.md, Stage), for use without a bag.
+
+    stageros publishes ``base_scan`` in ``base_laser_link`` and the tf tree
+    ``odom -> base_footprint -> base_link -> base_laser_link``.
+    """
+    parents = {'base_footprint': 'odom', 'base_link': 'base_footprint',
+               'base_laser_link': 'base_link'}
+    return BagFacts('stage', parents, (), {}, 'base_scan', 'base_laser_link', (), (), 0,
+                    0.0, 0.0)
+
+
+def find_stage_bag(folder: str) -> Optional[str]:
+    """Return the newest ``stage_exploration*.bag`` in a folder, or None."""
+    try:
+        names = sorted(name for name in os.listdir(folder)
+                       if name.startswith('stage_exploration') and name.endswith('.bag'))
+    except OSError:
+        return None
+    return os.path.join(folder, names[-1]) if names else None

@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Write the answer sheet media/answers.md from fer-bc-ground-floor.bag and the JMBAG.
+
+Usage: python3 tools/make_answers.py [--bag data/fer-bc-ground-floor.bag]
+           [--jmbag 0036465831] [--stage-bag bags/stage_exploration_....bag]
+           [--output media/answers.md]
+
+The JMBAG defaults to the one in the package name (package.xml: lab3_<JMBAG>). The Stage
+answers come from the newest bags/stage_exploration*.bag when there is one, else from
+stage_ros's conventions. Run it through the workspace:
+`bash tools/rosenv python3 tools/make_answers.py`.
+"""
+import argparse
+import os
+import sys
+
+from lab3_0036465831 import answers
+from lab3_0036465831.errors import Lab3Error
+
+TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+
+
+def make(bag_path: str, output: str, jmbag: str = None, stage_bag: str = None,
+         package_xml: str = os.path.join(TOP, 'package.xml')) -> str:
+    """Compute the answers and write them to ``output``; return the text."""
+    package = answers.package_name(package_xml)
+    if jmbag is None:
+        jmbag = answers.jmbag_from_package(package)
+    j = answers.j_of(jmbag)
+    fer = answers.read_bag_facts(bag_path, j)
+    if stage_bag is None:
+        stage_bag = answers.find_stage_bag(os.path.join(TOP, 'bags'))
+    if stage_bag is None:
+        stage = answers.stage_conventions()
+        source = "stage_ros's conventions (there is no stage_exploration bag yet)"
+    else:
+        stage = answers.read_bag_facts(stage_bag, 1)
+        source = '`%s`' % os.path.basename(stage_bag)
+    text = answers.render(package, jmbag, fer, stage, source)
+    directory = os.path.dirname(os.path.abspath(output))
+    if not os.path.isdir(directory):
+        raise Lab3Error('output directory does not exist: %s' % directory)
+    tmp_path = output + '.tmp'
+    try:
+        with open(tmp_path, 'w', encoding='utf-8') as stream:
+            stream.write(text)
+        os.replace(tmp_path, output)
+    except OSError as err:
+        raise Lab3Error('cannot write %s: %s' % (output, err.strerror)) from err
+    return text
+
+
+def main(argv=None) -> int:
+    """Parse the command line, write the sheet, say where on stderr."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--bag', default=os.path.join(TOP, 'data', 'fer-bc-ground-floor.bag'),
+                        help='the FER bag')
+    parser.add_argument('--jmbag', default=None,
+                        help='the JMBAG (default: from the package name lab3_<JMBAG>)')
+    parser.add_argument('--stage-bag', default=None,
+                        help='a Stage recording (default: newest bags/stage_exploration*.bag)')
+    parser.add_argument('--output', default=os.path.join(TOP, 'media', 'answers.md'),
+                        help='the answer sheet to write')
+    args = parser.parse_args(argv)
+    try:
+        make(args.bag, args.output, args.jmbag, args.stage_bag)
+    except Lab3Error as err:
+        print('make_answers.py: %s' % err, file=sys.stderr)
+        return 1
+    print('make_answers.py: wrote %s' % args.output, file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
