@@ -151,3 +151,31 @@ class ChainScenario:
     def at(self, seconds):
         """Return the stamp ``seconds`` after START."""
         return self.START + rospy.Duration(seconds)
+
+
+class DirectScenario(ChainScenario):
+    """A short bag with the robot straight under the world frame: /map -> /base_link.
+
+    Still for the first half second, a straight drive, still for the last half second.
+    """
+
+    APPEAR = 0.0
+    MOVE_START = 0.5
+    MOVE_END = 2.5
+    DURATION = 3.0
+    SPEED = 0.8
+
+    def robot_in_map(self, elapsed):
+        """Return (x, y, yaw) of base_link in map, ``elapsed`` s after START."""
+        moving = min(max(elapsed, self.MOVE_START), self.MOVE_END) - self.MOVE_START
+        return (-3.0 + self.SPEED * moving, 4.0 - 0.5 * self.SPEED * moving, -0.46)
+
+    def tf_messages(self):
+        """Return the /tf messages as (record time, [transform]) pairs."""
+        messages = []
+        for index in range(int(round(self.DURATION / self.TF_PERIOD)) + 1):
+            elapsed = index * self.TF_PERIOD
+            stamp = self.START + rospy.Duration(elapsed)
+            x, y, yaw = self.robot_in_map(elapsed)
+            messages.append((stamp, [make_transform(stamp, '/map', '/base_link', x, y, yaw)]))
+        return messages

@@ -86,8 +86,10 @@ class CapturedProcess:
             '\n'.join(self.stderr()[-15:]))
 
 
-NODE_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, 'scripts',
-                           'trajectory_visualization.py')
+# LAB3_TRAJECTORY_SCRIPT runs the suites against another copy (e.g. a deliberately broken one).
+NODE_SCRIPT = os.environ.get('LAB3_TRAJECTORY_SCRIPT') or os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), os.pardir, 'scripts',
+    'trajectory_visualization.py')
 
 
 def start_trajectory_node(name, params=None, remaps=None):

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""rostest: launch/trajectory.launch with loop:=true on a written bag.
+
+The launch file must set /use_sim_time itself (this suite's .test does not), play the bag
+with --clock and --loop, and run the node, whose trajectory restarts on every loop.
+"""
+import os
+import tempfile
+import unittest
+
+import rospy
+import rostest
+from visualization_msgs.msg import Marker
+
+import trajectory_harness as harness
+from bagfixtures_trajectory import DirectScenario
+
+TOLERANCE = 1e-9
+RESTARTS = 2
+
+
+class TestTrajectoryLaunchLoop(unittest.TestCase):
+    """The launch file on a looping bag, the node's output read from roslaunch's screen."""
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('trajectory_launch_test')
+        cls.scenario = DirectScenario()
+        cls.reference = cls.scenario.reference()
+        cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_trajectory_')
+        bag_path = os.path.join(cls.workdir.name, 'direct.bag')
+        cls.scenario.write(bag_path)
+        cls.markers = harness.Recorder('robot_positions', Marker)
+        cls.launch = harness.CapturedProcess(
+            ['roslaunch', harness.PACKAGE, 'trajectory.launch', 'bag:=%s' % bag_path,
+             'start:=0', 'loop:=true'])
+        try:
+            cls.restarted = harness.wait_until(
+                lambda: cls.launch.stdout().count(harness.JUMP_LINE) >= RESTARTS, 60.0)
+            harness.wait_until(lambda: False, 0.5)
+            cls.use_sim_time = rospy.get_param('/use_sim_time', None)
+            cls.alive = cls.launch.alive()
+        finally:
+            cls.launch.stop()
+
+    def test_sets_use_sim_time(self):
+        self.assertIs(self.use_sim_time, True)
+
+    def test_prints_startup_lines_then_restarts_on_every_loop(self):
+        lines = self.launch.stdout()
+        self.assertTrue(self.restarted, self.launch.describe())
+        startup = harness.startup_lines('map', 'base_link')
+        first = lines.index(startup[0])
+        self.assertEqual(lines[first:first + 3], startup)
+        self.assertTrue(self.alive, self.launch.describe())
+
+    def test_trajectory_starts_over_on_every_loop_and_follows_tf2(self):
+        runs = harness.split_at_restarts(self.markers.messages())
+        self.assertGreaterEqual(len(runs), RESTARTS + 1)
+        for run in runs[1:]:
+            self.assertEqual(len(run[0].points), 1)
+            self.assertLess(run[0].header.stamp, self.scenario.at(self.scenario.MOVE_START))
+        for run in runs:
+            for marker in run:
+                self.assertEqual(marker.type, harness.LINE_STRIP)
+                self.assertEqual(marker.header.frame_id, 'map')
+                expected = self.reference.lookup_transform('map', 'base_link',
+                                                           marker.header.stamp)
+                for actual, wanted in zip(harness.xyz(marker.points[-1]),
+                                          harness.xyz(expected.transform.translation)):
+                    self.assertAlmostEqual(actual, wanted, delta=TOLERANCE)
+        for run in runs[1:-1]:  # complete loops: the whole drive, one point at each rest
+            stamps = [marker.header.stamp for marker in run]
+            moving = [s for s in stamps if self.scenario.at(self.scenario.MOVE_START) < s
+                      < self.scenario.at(self.scenario.MOVE_END)]
+            rate = len(moving) / (self.scenario.MOVE_END - self.scenario.MOVE_START)
+            self.assertGreaterEqual(rate, 24.0)
+            self.assertLessEqual(rate, 31.0)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('lab3_0036465831', 'trajectory_launch', TestTrajectoryLaunchLoop)

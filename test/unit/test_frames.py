@@ -1,0 +1,43 @@
+"""Tests of lab3_0036465831.frames."""
+import pytest
+import rospy
+import tf2_ros
+from geometry_msgs.msg import TransformStamped
+
+from lab3_0036465831.frames import normalize_frame_id
+
+
+@pytest.mark.parametrize('frame_id, expected', [
+    ('map', 'map'),
+    ('/map', 'map'),
+    ('//map', 'map'),
+    ('/robot/base_link', 'robot/base_link'),
+    ('robot/base_link', 'robot/base_link'),
+    ('', ''),
+])
+def test_normalize_frame_id(frame_id, expected):
+    assert normalize_frame_id(frame_id) == expected
+
+
+def _buffer_with(parent, child):
+    buffer = tf2_ros.Buffer(debug=False)
+    transform = TransformStamped()
+    transform.header.stamp = rospy.Time(10)
+    transform.header.frame_id = parent
+    transform.child_frame_id = child
+    transform.transform.translation.x = 1.25
+    transform.transform.rotation.w = 1.0
+    buffer.set_transform(transform, 'test')
+    return buffer
+
+
+@pytest.mark.parametrize('parent, child', [('/map', '/base_link'), ('map', 'base_link')])
+def test_normalized_ids_are_what_tf2_looks_up(parent, child):
+    # tf2 stores '/map' as 'map' but refuses '/map' in a lookup; normalised ids work.
+    buffer = _buffer_with(parent, child)
+    with pytest.raises(tf2_ros.InvalidArgumentException, match='cannot start with'):
+        buffer.lookup_transform('/map', 'base_link', rospy.Time())
+    found = buffer.lookup_transform(normalize_frame_id('/map'), normalize_frame_id('/base_link'),
+                                    rospy.Time())
+    assert found.transform.translation.x == 1.25
+    assert found.header.frame_id == 'map'
