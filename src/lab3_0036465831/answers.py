@@ -205,8 +205,9 @@ def _still_seconds(poses: Sequence[tuple], start: float) -> float:
         return 0.0
     first = poses[0][1]
     for stamp, pose in poses:
-        moved = max(abs(a - b) for a, b in zip(first.translation + first.rotation,
-                                                 pose.translation + pose.rotation))
+        before = first.translation + first.rotation
+        now = pose.translation + pose.rotation
+        moved = max(abs(a - b) for a, b in zip(before, now))
         if moved > _STILL_TOLERANCE:
             return stamp - start
     return poses[-1][0] - start
@@ -344,13 +345,13 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         % (_number(angle_min), _number(round(math.degrees(angle_min), 9))),
         '- angle_increment = %s rad (%s degrees)'
         % (_number(angle_increment), _number(round(math.degrees(angle_increment), 9))),
-        '- Both are the same in all of the first %d messages: %s' % (j, 'yes' if constant
-                                                                    else 'no'),
+        '- Both are the same in all of the first %d messages: %s'
+        % (j, 'yes' if constant else 'no'),
         '- Angle of the measurement with index j = %d: angle_min + %d * angle_increment = '
-        '%s rad (%s degrees)' % (j, j, _number(angle_j), _number(round(math.degrees(angle_j),
-                                                                         9))),
-        '- Each scan has %d measurements (indices 0 to %d).' % (fer.beam_count,
-                                                               fer.beam_count - 1),
+        '%s rad (%s degrees)'
+        % (j, j, _number(angle_j), _number(round(math.degrees(angle_j), 9))),
+        '- Each scan has %d measurements (indices 0 to %d).'
+        % (fer.beam_count, fer.beam_count - 1),
         '',
         '### g) laserscan_to_points.py for the bag',
         '',
