@@ -8,6 +8,7 @@ BufferCore plus tf2_geometry_msgs for the transform into the fixed frame.
 import math
 import os
 import signal
+import struct
 import subprocess
 import tempfile
 import threading
@@ -386,3 +387,38 @@ def expected_accumulation(core, fixed_frame, scans, indices):
         previous = pose
         processed.append((index, points))
     return processed, poses
+
+
+class RawMarkerCollector:
+    """Markers on a topic kept serialised (rospy.AnyMsg), with their stamps read from the
+    bytes: a collector that does not compete for the CPU with a node publishing big maps."""
+
+    def __init__(self, topic):
+        """Subscribe to ``topic`` with an unbounded queue."""
+        self._lock = threading.Lock()
+        self._raw = []
+        self.subscriber = rospy.Subscriber(topic, rospy.AnyMsg, self._callback,
+                                           queue_size=None, buff_size=1 << 24)
+
+    def _callback(self, message):
+        with self._lock:
+            self._raw.append(bytes(message._buff))
+
+    def stamps(self):
+        """Return the header stamps of the markers received so far."""
+        with self._lock:
+            raw = list(self._raw)
+        # Header: uint32 seq, then the stamp as uint32 secs, uint32 nsecs.
+        return [rospy.Time(*struct.unpack_from('<II', buff, 4)) for buff in raw]
+
+    def last(self):
+        """Return the last marker received, deserialised (None before any)."""
+        with self._lock:
+            if not self._raw:
+                return None
+            buff = self._raw[-1]
+        return Marker().deserialize(buff)
+
+    def connected(self):
+        """Return whether some publisher is connected."""
+        return self.subscriber.get_num_connections() > 0
