@@ -244,15 +244,11 @@ class PurePursuit:
                 self.laps += 1
             else:
                 return None if to_end < 0.1 else (float(end[0]), float(end[1]))
-        # The look-ahead point: where a circle around the robot leaves the segment.
-        relative = start - np.array([pose.x, pose.y])
-        a = float(along @ along)
-        b = 2.0 * float(relative @ along)
-        c = float(relative @ relative) - self.lookahead ** 2
-        disc = b * b - 4.0 * a * c
-        if a == 0.0 or disc < 0.0:
+        # The look-ahead point: the look-ahead distance beyond the robot's projection onto
+        # the segment (a carrot that exists even when the robot is off the path).
+        if length == 0.0:
             return float(end[0]), float(end[1])
-        fraction = (-b + math.sqrt(disc)) / (2.0 * a)
-        fraction = min(1.0, max(0.0, fraction))
+        projection = float((np.array([pose.x, pose.y]) - start) @ along) / (length * length)
+        fraction = min(1.0, max(0.0, projection) + self.lookahead / length)
         point = start + fraction * along
         return float(point[0]), float(point[1])
