@@ -14,5 +14,5 @@ $(FER_BAG): $(FER_BAG_SOURCES)
 	@mkdir -p $(DATA)
 	$(RUN) python3 tools/make_fer_bag.py --output $@
 
-answers: $(FER_BAG) ## write media/answers.md from the FER bag and the JMBAG in the package name
+answers: $(FER_BAG) $(wildcard bags/stage_exploration_*.bag) ## write media/answers.md from the FER bag and the JMBAG in the package name
 	$(RUN) python3 tools/make_answers.py --bag $(FER_BAG) --output media/answers.md

@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""rostest: data/fer-bc-ground-floor.bag played with rosbag play --clock.
+
+The test subscribes to the bag's topics, then plays the bag from 20 s (across the end of
+the still start) at twice real time. After 2 s of bag time it creates a tf2 listener, a
+late joiner: only a re-latched /tf_static can give it base_link -> laser. It then checks
+the scans' frame, beam count and rate in bag time, and places scans in map with tf2 at
+their stamps (0.2 s timeout, as Task 4 c) does): the points must lie on the floor plan.
+"""
+import math
+import os
+import subprocess
+import threading
+import time
+import unittest
+
+import numpy as np
+import rosbag
+import rospkg
+import rospy
+import rostest
+import tf2_ros
+from sensor_msgs.msg import LaserScan
+from tf2_msgs.msg import TFMessage
+
+from lab3_0036465831 import floorplan
+
+PACKAGE = 'lab3_0036465831'
+PLAY_FROM = 20.0
+PLAY_FOR = 16.0
+RATE = 2.0
+
+
+def _wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, what))
+        time.sleep(0.02)
+
+
+class TestFerBagPlayback(unittest.TestCase):
+    """The bag as the assignment's nodes see it during playback."""
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('fer_bag_play_test')
+        cls.bag_path = os.path.join(rospkg.RosPack().get_path(PACKAGE), 'data',
+                                    'fer-bc-ground-floor.bag')
+        if not os.path.isfile(cls.bag_path):
+            raise AssertionError('%s is missing: run make data' % cls.bag_path)
+        with rosbag.Bag(cls.bag_path) as bag:
+            cls.bag_start = bag.get_start_time()
+            cls.static = next(bag.read_messages(topics=['/tf_static']))[1].transforms[0]
+        cls.lock = threading.Lock()
+        cls.scans = []
+        # Subscribers on every topic, so that --wait-for-subscribers starts the playback.
+        cls.subscribers = [rospy.Subscriber('/scan_front', LaserScan, cls._on_scan,
+                                            queue_size=None),
+                           rospy.Subscriber('/tf', TFMessage, lambda _: None),
+                           rospy.Subscriber('/tf_static', TFMessage, lambda _: None)]
+        cls.player = subprocess.Popen(
+            ['rosbag', 'play', '--clock', '--quiet', '--wait-for-subscribers',
+             '--start', str(PLAY_FROM), '--duration', str(PLAY_FOR), '--rate', str(RATE),
+             cls.bag_path], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+        _wait_for(lambda: rospy.get_time() > cls.bag_start + PLAY_FROM + 2.0, 30,
+                  'the bag clock to pass %.0f s' % (PLAY_FROM + 2.0))
+        cls.buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30))
+        cls.listener = tf2_ros.TransformListener(cls.buffer)
+        cls.placed = []
+        cls.laser_poses = []
+        deadline = time.monotonic() + 20.0
+        while len(cls.placed) < 20 and time.monotonic() < deadline:
+            with cls.lock:
+                pending = [s for s in cls.scans
+                           if s.header.stamp.to_sec() > cls.bag_start + PLAY_FROM + 3.0]
+            for scan in pending[len(cls.placed):len(cls.placed) + 1]:
+                try:
+                    transform = cls.buffer.lookup_transform('map', scan.header.frame_id,
+                                                            scan.header.stamp,
+                                                            rospy.Duration(0.2))
+                except tf2_ros.TransformException as err:
+                    raise AssertionError('tf2 lookup map <- laser failed: %s' % err)
+                cls.placed.append((scan, transform))
+            time.sleep(0.01)
+        cls.player.wait(timeout=30)
+
+    @classmethod
+    def _on_scan(cls, scan):
+        with cls.lock:
+            cls.scans.append(scan)
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.player.poll() is None:
+            cls.player.terminate()
+            cls.player.wait(timeout=10)
+
+    def test_late_listener_gets_the_latched_static_transform(self):
+        mount = self.buffer.lookup_transform('base_link', 'laser', rospy.Time(0),
+                                             rospy.Duration(1.0)).transform
+        expected = self.static.transform
+        self.assertAlmostEqual(mount.translation.x, expected.translation.x)
+        self.assertAlmostEqual(mount.translation.y, expected.translation.y)
+        self.assertAlmostEqual(mount.translation.z, expected.translation.z)
+        self.assertAlmostEqual(mount.rotation.w, expected.rotation.w)
+        self.assertGreater(math.hypot(mount.translation.x, mount.translation.y), 0.05)
+
+    def test_scans_are_40_hz_in_frame_laser(self):
+        with self.lock:
+            scans = list(self.scans)
+        self.assertGreater(len(scans), 200)
+        stamps = np.array([s.header.stamp.to_sec() for s in scans])
+        self.assertAlmostEqual((stamps.size - 1) / (stamps[-1] - stamps[0]), 40.0, delta=1.0)
+        self.assertTrue(all(s.header.frame_id == 'laser' and len(s.ranges) == 1081
+                            for s in scans))
+
+    def test_scans_placed_by_tf2_lie_on_the_walls(self):
+        self.assertEqual(len(self.placed), 20, 'too few scans placed in map')
+        plan = floorplan.load_floorplan(self.bag_path)
+        points = []
+        for scan, transform in self.placed:
+            ranges = np.array(scan.ranges)
+            keep = ranges > 0.0
+            rotation = transform.transform.rotation
+            yaw = 2.0 * math.atan2(rotation.z, rotation.w)
+            angles = yaw + scan.angle_min + np.arange(ranges.size) * scan.angle_increment
+            origin = transform.transform.translation
+            points.append(np.column_stack([origin.x + ranges[keep] * np.cos(angles[keep]),
+                                           origin.y + ranges[keep] * np.sin(angles[keep])]))
+        distances = plan.distance_to_walls(np.vstack(points))
+        self.assertLess(np.percentile(distances, 99), 0.05)
+
+
+if __name__ == '__main__':
+    rostest.rosrun(PACKAGE, 'fer_bag_play', TestFerBagPlayback)
