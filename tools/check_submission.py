@@ -14,12 +14,12 @@ Each problem is printed on its own line naming the item; the exit status is 1 if
 import argparse
 import fnmatch
 import hashlib
-import io
 import os
 import posixpath
 import re
 import stat
 import sys
+import tempfile
 import zipfile
 
 # What the assignment asks for, in the package's folders: (pattern, what it is).
@@ -99,8 +99,13 @@ def _cmake_requirements(cmake_text):
 
 
 def _launch_references(launch_text, pkg):
-    """Return the package files a launch file names as $(find pkg)/path."""
-    return re.findall(r'\$\(find\s+%s\)/([^"\'\s<>]+)' % re.escape(pkg), launch_text)
+    """Return the package sources a launch file names as $(find pkg)/path.
+
+    Paths into data/ (generated inputs) and bags/ (recording prefixes) are not sources and
+    are left out.
+    """
+    found = re.findall(r'\$\(find\s+%s\)/([^"\'\s<>]+)' % re.escape(pkg), launch_text)
+    return [p for p in found if p.split('/', 1)[0] not in ('data', 'bags')]
 
 
 def _bag_topics(data):
@@ -109,11 +114,14 @@ def _bag_topics(data):
         import rosbag
     except ImportError:
         return None
-    try:
-        with rosbag.Bag(io.BytesIO(data)) as bag:
-            return set(bag.get_type_and_topic_info().topics)
-    except Exception as err:  # rosbag raises many kinds on a broken file
-        raise ValueError(str(err) or type(err).__name__) from err
+    with tempfile.NamedTemporaryFile(suffix='.bag') as tmp:
+        tmp.write(data)
+        tmp.flush()
+        try:
+            with rosbag.Bag(tmp.name) as bag:
+                return set(bag.get_type_and_topic_info().topics)
+        except Exception as err:  # rosbag raises many kinds on a broken file
+            raise ValueError(str(err) or type(err).__name__) from err
 
 
 def check_archive(path, check_bag_topics=True):

@@ -198,6 +198,7 @@ class Session:
         self.visible = visible
         self.quiet = quiet
         self.log_dir = log_dir or tempfile.mkdtemp(prefix='lab3_screenshot.')
+        os.makedirs(self.log_dir, exist_ok=True)
         self.procs = []
         self.env = dict(os.environ)
         self.env['PATH'] = '/usr/bin:/bin:' + self.env.get('PATH', '')
@@ -404,7 +405,22 @@ def run_fer(args, session):
             raise ScreenshotError('the replay takes far longer than %.0f s' % expected)
     if play.returncode != 0:
         raise ScreenshotError('rosbag play failed:\n%s' % session.log_tail('play'))
-    return _finish(session, monitor, rviz, args.out, settle=3.0)
+    stats = _finish(session, monitor, rviz, args.out, settle=3.0)
+    stats['on_walls'] = _share_on_walls(bag_path, monitor.points('points'))
+    return stats
+
+
+def _share_on_walls(bag_path, points, tolerance=0.05):
+    """Return the share of map points within tolerance of the ground-truth walls, or None."""
+    from lab3_0036465831.errors import Lab3Error
+    from lab3_0036465831.floorplan import floorplan_path, load_floorplan
+    if not len(points) or not os.path.isfile(floorplan_path(bag_path)):
+        return None
+    try:
+        plan = load_floorplan(floorplan_path(bag_path))
+    except Lab3Error:
+        return None
+    return float(np.mean(plan.distance_to_walls(points) <= tolerance))
 
 
 def run_stage(args, session):
@@ -496,6 +512,9 @@ def main(argv=None):
     print('Wrote %s: %d map points, trajectory of %d positions (%.1f m), in %.0f s'
           % (os.path.relpath(args.out), stats['map_points'], stats['trajectory_points'],
              stats['trajectory_length'], time.time() - started))
+    if stats.get('on_walls') is not None:
+        print('  %.1f%% of the map points lie within 5 cm of the ground-truth walls'
+              % (100 * stats['on_walls']))
     if problems:
         print('screenshot: %s does not look like a map: %s' % (args.out, '; '.join(problems)),
               file=sys.stderr)
