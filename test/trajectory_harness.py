@@ -1,4 +1,5 @@
 """What the trajectory rostests share: processes with captured output, recorders, checks."""
+import contextlib
 import os
 import signal
 import subprocess
@@ -7,6 +8,8 @@ import time
 
 import rosgraph
 import rospy
+
+from lab3_0036465831.bagio import open_bag
 
 PACKAGE = 'lab3_0036465831'
 STARTUP_LINES = ['Starting the trajectory visualization node.',
@@ -167,3 +170,10 @@ def subscribed(topic, node_names):
     _, subscriptions, _ = rosgraph.Master(rospy.get_name()).getSystemState()
     subscribers = dict(subscriptions).get(topic, [])
     return all(name in subscribers for name in node_names)
+
+
+@contextlib.contextmanager
+def open_bag_times(path):
+    """Yield the (start, end) record times of a bag as rospy.Time."""
+    with open_bag(path) as bag:
+        yield rospy.Time.from_sec(bag.get_start_time()), rospy.Time.from_sec(bag.get_end_time())
