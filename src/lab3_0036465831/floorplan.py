@@ -9,9 +9,9 @@ true walls.
 
 The building (about 60 m x 40 m): a long east-west corridor with seven rooms to the south
 and an open entrance at its west end; two rooms north-west of it, a second corridor behind
-them with two more rooms; a hall with twelve pillars, a desk and a glass facade to the
-north; a north-south corridor east of the hall, open to the outside at its north end, with
-two rooms east of it.
+them with two more rooms; a hall with twelve pillars, a desk, a slanted north-west wall and
+a glass facade to the north; a north-south corridor east of the hall, open to the outside
+at its north end, with two rooms east of it.
 """
 from __future__ import annotations
 
@@ -164,8 +164,8 @@ def ground_floor() -> FloorPlan:
     # facade along the hall, an open exit at the north end of the east corridor.
     walls += _wall(0, 0, 60, 0)
     walls += _wall(60, 0, 60, 40)
-    walls += _wall(0, 40, 20, 40)
-    walls += _wall(20, 40, 44, 40, kind=GLASS)
+    walls += _wall(0, 40, 24, 40)
+    walls += _wall(24, 40, 44, 40, kind=GLASS)
     walls += _wall(47, 40, 60, 40)
     walls += _wall(0, 0, 0, 40, gaps=[(10, 13)])
     # Main corridor (y 10..13): seven rooms south of it, each with a door.
@@ -184,8 +184,10 @@ def ground_floor() -> FloorPlan:
     walls += _wall(0, 28, 20, 28, gaps=[_door(6.5), _door(16.5)])
     walls += _wall(10, 28, 10, 40)
     walls += _box(1.0, 38.0, 4.0, 39.2)  # a cupboard in the north-west room
-    # The hall (x 20..44, y 13..40): pillars, a desk.
-    walls += _wall(20, 13, 20, 40, gaps=[(12, 15)])
+    # The hall (x 20..44, y 13..40): its north-west corner cut off by a slanted wall,
+    # pillars, a desk.
+    walls += _wall(20, 13, 20, 36, gaps=[(12, 15)])
+    walls += _wall(20, 36, 24, 40)
     for x in (26.0, 32.0, 38.0):
         for y in (18.0, 24.0, 30.0, 36.0):
             walls += _box(x - _PILLAR_HALF_SIDE, y - _PILLAR_HALF_SIDE,
