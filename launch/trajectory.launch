@@ -2,13 +2,16 @@
   <!-- Task 2: replay a bag with its clock and draw the robot trajectory from its tf.
        roslaunch lab3_0036465831 trajectory.launch rviz:=true
        roslaunch lab3_0036465831 trajectory.launch bag:=/path/x.bag start:=0 loop:=true
-       With bag:='' nothing is played (e.g. for Stage: fixed_frame_id:=odom). -->
+       play:=false plays nothing (Stage: play:=false fixed_frame_id:=odom). -->
+  <arg name="play" default="true" doc="play the bag; false for a live source such as Stage"/>
   <arg name="bag" default="$(find lab3_0036465831)/data/fer-bc-ground-floor.bag"
-       doc="bag to play with --clock; empty: play nothing"/>
+       doc="bag to play with --clock"/>
   <arg name="rate" default="1.0" doc="playback speed factor (rosbag play --rate)"/>
   <arg name="start" default="25" doc="seconds of the bag to skip (the robot stands still for the first 25 s of the FER bag)"/>
   <arg name="loop" default="false" doc="replay the bag forever (rosbag play --loop)"/>
-  <arg name="play_args" default="" doc="more rosbag play options, e.g. '--hz=400 -u 20'"/>
+  <arg name="clock_hz" default="$(eval 100.0 * float(arg('rate')) if float(arg('rate')) > 1.0 else 100.0)"
+       doc="rosbag play --hz: clock messages per wall second, scaled with the rate so that the sim clock steps stay 10 ms (the 30 Hz timer cannot tick more often than the clock)"/>
+  <arg name="play_args" default="" doc="more rosbag play options, e.g. '-u 20'"/>
   <arg name="fixed_frame_id" default="map" doc="world frame the trajectory is drawn in"/>
   <arg name="robot_frame_id" default="base_link" doc="robot frame whose origin is traced"/>
   <arg name="rviz" default="false" doc="start RViz"/>
@@ -20,8 +23,8 @@
   <!-- Set before any node starts: every node then runs on the bag's clock. -->
   <param name="/use_sim_time" value="true"/>
 
-  <node if="$(eval arg('bag') != '')" pkg="rosbag" type="play" name="bag_player"
-        args="--clock --rate=$(arg rate) --start=$(arg start) $(arg loop_option) $(arg play_args) $(arg bag)"/>
+  <node if="$(arg play)" pkg="rosbag" type="play" name="bag_player"
+        args="--clock --rate=$(arg rate) --hz=$(arg clock_hz) --start=$(arg start) $(arg loop_option) $(arg play_args) $(arg bag)"/>
 
   <node pkg="lab3_0036465831" type="trajectory_visualization.py" name="trajectory_visualization"
         output="screen">
