@@ -28,6 +28,9 @@ class TrajectoryVisualization:
         ~robot_frame_id (str, default 'base_link'): the robot frame whose origin is traced.
         Either may carry a tf1-style leading '/'.
 
+    Subscribes (through its tf2_ros.TransformListener):
+        /tf, /tf_static (tf2_msgs/TFMessage).
+
     Publishes:
         robot_positions (visualization_msgs/Marker): the trajectory as a LINE_STRIP, with
             the header of the last looked-up transform.
