@@ -15,6 +15,7 @@ import struct
 import sys
 import time
 
+import genmsg
 import genpy
 import genpy.dynamic
 
@@ -28,8 +29,7 @@ OUTPUT_STATUS_TOPIC = '/chaser/status'
 _STATUS_LAYOUT = struct.Struct('<2d')  # ChaserStatus: float64 distance_travelled, _to_target
 
 ChaseResult = collections.namedtuple(
-    'ChaseResult', 'distance duration average_velocity written output_path pose_count '
-                   'target_found')
+    'ChaseResult', 'distance duration average_velocity written output_path pose_count')
 
 
 def _message_class(connection) -> type:
@@ -37,7 +37,8 @@ def _message_class(connection) -> type:
     try:
         return genpy.dynamic.generate_dynamic(connection.datatype,
                                               connection.msg_def)[connection.datatype]
-    except Exception as err:  # genmsg raises several unrelated types for a bad definition
+    except (genmsg.InvalidMsgSpec, genmsg.MsgGenerationException, genmsg.MsgNotFound,
+            genpy.MessageException, KeyError, ValueError) as err:
         raise Lab3Error('cannot decode the type %s of topic %s from its definition in the '
                         'bag: %s' % (connection.datatype, connection.topic, err)) from err
 
@@ -53,8 +54,55 @@ def _position_readers(connections) -> dict:
 
 
 def _topics_list(bag) -> str:
-    topics = sorted({connection.topic for connection in bag._connections.values()})
+    topics = bagio.bag_topics(bag)
     return ', '.join(topics) if topics else 'none'
+
+
+class _PoseWriter:
+    """Write a chaser pose to /chaser/pose and its ChaserStatus to /chaser/status."""
+
+    def __init__(self, out_bag, pose_connection) -> None:
+        self._bag = out_bag
+        self._pose_class = _message_class(pose_connection)
+        self._pose_header = {'topic': OUTPUT_POSE_TOPIC, 'type': pose_connection.datatype,
+                             'md5sum': pose_connection.md5sum,
+                             'message_definition': pose_connection.msg_def}
+
+    def write(self, message: bagio.RawMessage, travelled: float, to_target: float) -> int:
+        """Write both; return the number of messages written (2)."""
+        self._bag.write(OUTPUT_POSE_TOPIC, (message.datatype, message.data, message.md5sum,
+                                            self._pose_class),
+                        message.time, raw=True, connection_header=self._pose_header)
+        # Task 1 v): the status carries the pose's own record time.
+        self._bag.write(OUTPUT_STATUS_TOPIC, (ChaserStatus._type,
+                                              _STATUS_LAYOUT.pack(travelled, to_target),
+                                              ChaserStatus._md5sum, ChaserStatus),
+                        message.time, raw=True)
+        bagio.trim_write_index(self._bag)
+        return 2
+
+
+def _follow_chase(messages, chaser_readers: dict, target_readers: dict,
+                  pose_writer: _PoseWriter):
+    """Track the chase through the messages in bag order, writing each chaser pose.
+
+    Returns:
+        (the ChaseTracker at the end, the number of messages written).
+    """
+    tracker = chase.ChaseTracker()
+    written = 0
+    for message in messages:
+        key = (message.topic, message.md5sum)
+        chaser_reader = chaser_readers.get(key)
+        if chaser_reader is not None:
+            x, y = chaser_reader(message.data)
+            travelled, to_target = tracker.add_chaser(x, y, message.time.to_nsec())
+            written += pose_writer.write(message, travelled, to_target)
+        # A chaser pose on the target topic too counts as a target after its own status.
+        target_reader = target_readers.get(key)
+        if target_reader is not None:
+            tracker.add_target(*target_reader(message.data))
+    return tracker, written
 
 
 def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=None
@@ -90,40 +138,16 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
                  % (target_topic, bag_path, _topics_list(bag)))
         chaser_readers = _position_readers(chaser_connections)
         target_readers = _position_readers(target_connections)
-        pose_connection = chaser_connections[0]
-        pose_class = _message_class(pose_connection)
-        pose_header = {'topic': OUTPUT_POSE_TOPIC, 'type': pose_connection.datatype,
-                       'md5sum': pose_connection.md5sum,
-                       'message_definition': pose_connection.msg_def}
-        tracker = chase.ChaseTracker()
-        written = 0
         with bagio.atomic_bag_writer(output_path) as out_bag:
             messages = bagio.stream_raw_messages(bag, chaser_connections + target_connections,
                                                  progress)
-            for message in messages:
-                key = (message.topic, message.md5sum)
-                chaser_reader = chaser_readers.get(key)
-                if chaser_reader is not None:
-                    x, y = chaser_reader(message.data)
-                    travelled, to_target = tracker.add_chaser(x, y, message.time.to_nsec())
-                    # Task 1 v): the status carries the pose's own record time.
-                    out_bag.write(OUTPUT_POSE_TOPIC, (message.datatype, message.data,
-                                                      message.md5sum, pose_class),
-                                  message.time, raw=True, connection_header=pose_header)
-                    out_bag.write(OUTPUT_STATUS_TOPIC,
-                                  (ChaserStatus._type, _STATUS_LAYOUT.pack(travelled, to_target),
-                                   ChaserStatus._md5sum, ChaserStatus),
-                                  message.time, raw=True)
-                    written += 2
-                    bagio.trim_write_index(out_bag)
-                target_reader = target_readers.get(key)
-                if target_reader is not None:
-                    tracker.add_target(*target_reader(message.data))
+            tracker, written = _follow_chase(messages, chaser_readers, target_readers,
+                                             _PoseWriter(out_bag, chaser_connections[0]))
     if tracker.average_velocity is None:
         warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
              'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))
     return ChaseResult(tracker.distance_travelled, tracker.duration, tracker.average_velocity,
-                       written, output_path, tracker.pose_count, bool(target_connections))
+                       written, output_path, tracker.pose_count)
 
 
 class _ProgressBar:

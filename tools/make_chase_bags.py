@@ -10,6 +10,7 @@ workspace (``bash tools/rosenv python3 tools/make_chase_bags.py ...``).
 import argparse
 import os
 import sys
+from typing import Optional
 
 import genpy
 import rosbag
@@ -19,12 +20,11 @@ from lab3_0036465831.errors import Lab3Error
 
 
 def write_chase_bag(path: str, kind: str, seed: int, duration: float,
-                    target_type: str = None, compression: str = rosbag.Compression.NONE,
-                    chunk_threshold: int = 768 * 1024) -> int:
+                    target_type: Optional[str] = None,
+                    compression: str = rosbag.Compression.NONE) -> int:
     """Simulate a chase session into the bag ``path``; return the number of messages."""
     count = 0
     with bagio.atomic_bag_writer(path, compression) as bag:
-        bag._chunk_threshold = chunk_threshold
         headers = {}
         for record in turtlesim.simulate_chase(kind, seed, duration, target_type):
             header = headers.get(record.topic)

@@ -155,6 +155,11 @@ def bag_connections(bag: rosbag.Bag, topics: Sequence[str]) -> list:
             if _canonical_topic(connection.topic) in wanted]
 
 
+def bag_topics(bag: rosbag.Bag) -> list:
+    """Return the sorted topic names of a bag's connections (without reading its index)."""
+    return sorted({connection.topic for connection in bag._connections.values()})
+
+
 def count_messages(bag: rosbag.Bag, connections: Sequence) -> int:
     """Count the messages on ``connections`` from the chunk infos, without the index."""
     ids = {connection.id for connection in connections}

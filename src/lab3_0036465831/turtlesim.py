@@ -64,6 +64,7 @@ TELEOP_REPEAT_PERIOD = 1.0 / 30.0  # keyboard auto-repeat while a key is held
 MOUSE_EVENT_PERIOD = 1.0 / 60.0
 
 _EPOCH_2023_11_05_14 = calendar.timegm((2023, 11, 5, 14, 0, 0))
+_TURTLESIM_SOURCE = '/tmp/binarydeb/ros-noetic-turtlesim-0.10.2/src/turtlesim/'
 
 _pose_class = None
 
@@ -286,116 +287,156 @@ def simulate_chase(kind: str, seed: int, duration: float,
         target_type: the mouse target's message type (default turtlesim/Pose); the
             second turtle always publishes turtlesim/Pose.
     """
-    if kind not in SESSION_KINDS:
-        raise ValueError('unknown session kind %s (one of %s)' % (kind, ', '.join(SESSION_KINDS)))
-    target_type = target_type or POSE_TYPE
-    if kind == 'second_turtle' and target_type != POSE_TYPE:
-        raise ValueError('turtle2 publishes turtlesim/Pose only')
-    rng = random.Random(seed * 1000003 + SESSION_KINDS.index(kind))
-    start = float(session_start(kind, seed))
-    end = start + duration
-    target_topic = TARGET_TOPICS[kind]
-    target_class = genpy.message.get_message_class(target_type) if target_type != POSE_TYPE \
-        else pose_class()
-    pose = pose_class()
-    log_seq = [0]
-    queue = []
-    sequence = [0]
+    return _ChaseSession(kind, seed, duration, target_type or POSE_TYPE).records()
 
-    def emit(publish_time: float, topic: str, pytype: type, data: bytes) -> None:
-        record_time = publish_time + rng.uniform(0.0001, 0.0009)  # recorder latency
-        sequence[0] += 1
-        heapq.heappush(queue, (int(round(record_time * 1e9)), sequence[0], topic, pytype, data))
 
-    def log(now: float, level: int, name: str, text: str, file: str, function: str,
-            line: int, topics) -> None:
-        log_seq[0] += 1
-        record = _log_record(now, log_seq[0], level, name, text, file, function, line, topics)
-        emit(now, '/rosout', Log, _serialize(record))
+class _ChaseSession:
+    """The processes of a Lab 2 chase: turtlesim, the chaser node, the target, the recorder."""
 
-    turtle1 = Turtle(SPAWN_POSITION[0], SPAWN_POSITION[1], 0.0)
-    turtle2 = None
-    chaser_start = start + rng.uniform(0.8, 1.5)
-    target_start = chaser_start + rng.uniform(1.0, 2.0)
-    teleop = _Teleop(rng, target_start + rng.uniform(1.0, 2.0)) if kind == 'second_turtle' \
-        else None
-    mouse = _Mouse(rng, target_start) if kind == 'mouse' else None
-    chaser_started = False
-    chaser_target = None  # the last target position the chaser node received
-    target_seq = 0
-    pending_turtle1_command = None
-    tick_time = start + rng.uniform(0.0, UPDATE_PERIOD)
-    while tick_time < end:
-        # Events between the previous tick and this one, in time order.
-        while True:
-            candidates = []
-            if teleop is not None and turtle2 is not None and teleop.next_event < tick_time:
-                candidates.append((teleop.next_event, 'teleop'))
-            if mouse is not None and mouse.next_event < tick_time:
-                candidates.append((mouse.next_event, 'mouse'))
-            if not chaser_started and chaser_start < tick_time:
-                candidates.append((chaser_start, 'chaser'))
-            if turtle2 is None and kind == 'second_turtle' and target_start < tick_time:
-                candidates.append((target_start, 'spawn'))
-            if not candidates:
-                break
-            event_time, event = min(candidates)
-            if event == 'teleop':
-                now, key = teleop.advance(turtle2)
-                linear, angular = TELEOP_KEYS[key]
-                turtle2.command(linear * TELEOP_SPEED, angular * TELEOP_TURN, now)
-                emit(now, '/turtle2/cmd_vel', Twist,
-                     _twist_bytes(linear * TELEOP_SPEED, angular * TELEOP_TURN))
-            elif event == 'mouse':
-                now, x, y = mouse.advance()
-                target_seq += 1
-                message = target_message(target_type, x, y, genpy.Time.from_sec(now),
-                                         target_seq)
-                emit(now, target_topic, target_class, _serialize(message))
-                chaser_target = (x, y)
-            elif event == 'chaser':
-                chaser_started = True
-                log(event_time, Log.INFO, '/turtle_chaser',
-                    'Chasing the target on %s' % target_topic, 'turtle_chaser.py',
-                    '__init__', 42, ['/rosout', '/turtle1/cmd_vel'])
-            else:
-                theta = rng.uniform(-math.pi, math.pi)
-                turtle2 = Turtle(rng.uniform(1.0, 10.0), rng.uniform(1.0, 10.0), theta)
-                log(event_time, Log.INFO, '/turtlesim',
-                    'Spawning turtle [turtle2] at x=[%f], y=[%f], theta=[%f]'
-                    % (turtle2.x, turtle2.y, theta), '/tmp/binarydeb/ros-noetic-turtlesim-'
-                    '0.10.2/src/turtlesim/turtle_frame.cpp', 'TurtleFrame::spawnTurtle', 189,
-                    ['/rosout', '/turtle1/pose', '/turtle1/color_sensor', '/turtle2/pose',
-                     '/turtle2/color_sensor'])
-        if pending_turtle1_command is not None:
-            turtle1.command(*pending_turtle1_command)
-            pending_turtle1_command = None
-        publish_time = tick_time + rng.uniform(0.00005, 0.0004)
-        for name, turtle in (('turtle1', turtle1), ('turtle2', turtle2)):
+    def __init__(self, kind: str, seed: int, duration: float, target_type: str) -> None:
+        if kind not in SESSION_KINDS:
+            raise ValueError('unknown session kind %s (one of %s)'
+                             % (kind, ', '.join(SESSION_KINDS)))
+        if kind == 'second_turtle' and target_type != POSE_TYPE:
+            raise ValueError('turtle2 publishes turtlesim/Pose only')
+        self._kind = kind
+        self._rng = random.Random(seed * 1000003 + SESSION_KINDS.index(kind))
+        self._start = float(session_start(kind, seed))
+        self._end = self._start + duration
+        self._target_topic = TARGET_TOPICS[kind]
+        self._target_type = target_type
+        self._target_class = pose_class() if target_type == POSE_TYPE \
+            else genpy.message.get_message_class(target_type)
+        self._queue = []  # (record time ns, sequence, topic, pytype, data): the recorder
+        self._sequence = 0
+        self._log_seq = 0
+        self._target_seq = 0
+        rng = self._rng
+        self._turtle1 = Turtle(SPAWN_POSITION[0], SPAWN_POSITION[1], 0.0)
+        self._turtle2 = None
+        self._chaser_start = self._start + rng.uniform(0.8, 1.5)
+        self._target_start = self._chaser_start + rng.uniform(1.0, 2.0)
+        self._teleop = _Teleop(rng, self._target_start + rng.uniform(1.0, 2.0)) \
+            if kind == 'second_turtle' else None
+        self._mouse = _Mouse(rng, self._target_start) if kind == 'mouse' else None
+        self._chaser_started = False
+        self._chaser_target = None  # the last target position the chaser node received
+        self._turtle1_command = None  # the chaser's cmd_vel, on its way to turtlesim
+
+    def records(self) -> Iterator[Record]:
+        """Run the session tick by tick; yield each message once nothing can precede it."""
+        tick_time = self._start + self._rng.uniform(0.0, UPDATE_PERIOD)
+        while tick_time < self._end:
+            self._run_events_before(tick_time)
+            publish_time = self._update_turtlesim(tick_time)
+            self._run_chaser(publish_time)
+            # Whatever happens from now on is published at or after this tick.
+            yield from self._recorded_before(int(round(tick_time * 1e9)))
+            tick_time += UPDATE_PERIOD
+        yield from self._recorded_before(int(round(self._end * 1e9)))
+
+    def _emit(self, publish_time: float, topic: str, pytype: type, data: bytes) -> None:
+        record_time = publish_time + self._rng.uniform(0.0001, 0.0009)  # recorder latency
+        self._sequence += 1
+        heapq.heappush(self._queue, (int(round(record_time * 1e9)), self._sequence, topic,
+                                     pytype, data))
+
+    def _recorded_before(self, horizon_ns: int) -> Iterator[Record]:
+        queue = self._queue
+        while queue and queue[0][0] < horizon_ns:
+            time_ns, _, topic, pytype, data = heapq.heappop(queue)
+            yield Record(time_ns, topic, pytype._type, pytype._md5sum, data, pytype)
+
+    def _log(self, now: float, level: int, name: str, text: str, file: str, function: str,
+             line: int, topics) -> None:
+        self._log_seq += 1
+        record = _log_record(now, self._log_seq, level, name, text, file, function, line,
+                             topics)
+        self._emit(now, '/rosout', Log, _serialize(record))
+
+    def _next_event(self, tick_time: float):
+        """Return the earliest (time, handler) due before ``tick_time``, or None."""
+        candidates = []
+        if self._teleop is not None and self._turtle2 is not None \
+                and self._teleop.next_event < tick_time:
+            candidates.append((self._teleop.next_event, 0, self._press_key))
+        if self._mouse is not None and self._mouse.next_event < tick_time:
+            candidates.append((self._mouse.next_event, 1, self._move_mouse))
+        if not self._chaser_started and self._chaser_start < tick_time:
+            candidates.append((self._chaser_start, 2, self._start_chaser))
+        if self._teleop is not None and self._turtle2 is None \
+                and self._target_start < tick_time:
+            candidates.append((self._target_start, 3, self._spawn_turtle2))
+        return min(candidates) if candidates else None
+
+    def _run_events_before(self, tick_time: float) -> None:
+        """Run what happens between two turtlesim updates, in time order."""
+        event = self._next_event(tick_time)
+        while event is not None:
+            event_time, _, handler = event
+            handler(event_time)
+            event = self._next_event(tick_time)
+
+    def _press_key(self, _: float) -> None:
+        now, key = self._teleop.advance(self._turtle2)
+        linear, angular = TELEOP_KEYS[key]
+        self._turtle2.command(linear * TELEOP_SPEED, angular * TELEOP_TURN, now)
+        self._emit(now, '/turtle2/cmd_vel', Twist,
+                   _twist_bytes(linear * TELEOP_SPEED, angular * TELEOP_TURN))
+
+    def _move_mouse(self, _: float) -> None:
+        now, x, y = self._mouse.advance()
+        self._target_seq += 1
+        message = target_message(self._target_type, x, y, genpy.Time.from_sec(now),
+                                 self._target_seq)
+        self._emit(now, self._target_topic, self._target_class, _serialize(message))
+        self._chaser_target = (x, y)
+
+    def _start_chaser(self, now: float) -> None:
+        self._chaser_started = True
+        self._log(now, Log.INFO, '/turtle_chaser', 'Chasing the target on %s'
+                  % self._target_topic, 'turtle_chaser.py', '__init__', 42,
+                  ['/rosout', '/turtle1/cmd_vel'])
+
+    def _spawn_turtle2(self, now: float) -> None:
+        rng = self._rng
+        theta = rng.uniform(-math.pi, math.pi)
+        self._turtle2 = Turtle(rng.uniform(1.0, 10.0), rng.uniform(1.0, 10.0), theta)
+        self._log(now, Log.INFO, '/turtlesim',
+                  'Spawning turtle [turtle2] at x=[%f], y=[%f], theta=[%f]'
+                  % (self._turtle2.x, self._turtle2.y, theta), _TURTLESIM_SOURCE
+                  + 'turtle_frame.cpp', 'TurtleFrame::spawnTurtle', 189,
+                  ['/rosout', '/turtle1/pose', '/turtle1/color_sensor', '/turtle2/pose',
+                   '/turtle2/color_sensor'])
+
+    def _update_turtlesim(self, tick_time: float) -> float:
+        """Run turtlesim's update timer: move every turtle, publish its pose."""
+        if self._turtle1_command is not None:
+            self._turtle1.command(*self._turtle1_command)
+            self._turtle1_command = None
+        publish_time = tick_time + self._rng.uniform(0.00005, 0.0004)
+        for name, turtle in (('turtle1', self._turtle1), ('turtle2', self._turtle2)):
             if turtle is None:
                 continue
             old_x, old_y = turtle.x, turtle.y
             if turtle.update(tick_time, UPDATE_PERIOD):
-                log(publish_time, Log.WARN, '/turtlesim',
-                    'Oh no! I hit the wall! (Clamping from [x=%f, y=%f])' % (old_x, old_y),
-                    '/tmp/binarydeb/ros-noetic-turtlesim-0.10.2/src/turtlesim/turtle.cpp',
-                    'Turtle::update', 172, ['/rosout', '/%s/pose' % name])
+                self._log(publish_time, Log.WARN, '/turtlesim',
+                          'Oh no! I hit the wall! (Clamping from [x=%f, y=%f])'
+                          % (old_x, old_y), _TURTLESIM_SOURCE + 'turtle.cpp',
+                          'Turtle::update', 172, ['/rosout', '/%s/pose' % name])
             data = turtle.pose_bytes()
-            emit(publish_time, '/%s/pose' % name, pose, data)
+            self._emit(publish_time, '/%s/pose' % name, pose_class(), data)
             if name == 'turtle2':
-                chaser_target = _POSE_LAYOUT.unpack(data)[:2]
-        if chaser_started and chaser_target is not None:
-            x, y, theta = _POSE_LAYOUT.unpack(turtle1.pose_bytes())[:3]
-            linear, angular = chaser_command((x, y, theta), chaser_target)
-            command_time = publish_time + rng.uniform(0.0003, 0.0012)
-            emit(command_time, '/turtle1/cmd_vel', Twist, _twist_bytes(linear, angular))
-            pending_turtle1_command = (linear, angular, command_time)
-        horizon = int(round(tick_time * 1e9))
-        while queue and queue[0][0] < horizon:
-            time_ns, _, topic, pytype, data = heapq.heappop(queue)
-            yield Record(time_ns, topic, pytype._type, pytype._md5sum, data, pytype)
-        tick_time += UPDATE_PERIOD
-    while queue:
-        time_ns, _, topic, pytype, data = heapq.heappop(queue)
-        if time_ns < int(round(end * 1e9)):
-            yield Record(time_ns, topic, pytype._type, pytype._md5sum, data, pytype)
+                self._chaser_target = _POSE_LAYOUT.unpack(data)[:2]
+        return publish_time
+
+    def _run_chaser(self, pose_time: float) -> None:
+        """The chaser node's /turtle1/pose callback: one cmd_vel towards the target."""
+        if not self._chaser_started or self._chaser_target is None:
+            return
+        x, y, theta = _POSE_LAYOUT.unpack(self._turtle1.pose_bytes())[:3]
+        linear, angular = chaser_command((x, y, theta), self._chaser_target)
+        command_time = pose_time + self._rng.uniform(0.0003, 0.0012)
+        self._emit(command_time, '/turtle1/cmd_vel', Twist, _twist_bytes(linear, angular))
+        # turtlesim applies it at its next update.
+        self._turtle1_command = (linear, angular, command_time)

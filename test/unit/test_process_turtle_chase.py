@@ -368,6 +368,19 @@ def test_target_of_a_type_without_a_position(tmp_path):
     assert_untouched(output, tmp_path)
 
 
+def test_target_type_with_a_broken_definition(tmp_path):
+    bag_path = str(tmp_path / 'broken.bag')
+    with rosbag.Bag(bag_path, 'w') as bag:
+        bag.write('/turtle1/pose', chaser_pose(1, 1), genpy.Time(100))
+        bag.write('/target', chaser_pose(2, 2), genpy.Time(101), connection_header={
+            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': turtlesim.POSE_MD5SUM,
+            'message_definition': 'this is no message definition'})
+    output = prepared_output(bag_path)
+    assert_one_line_error(run_script(bag_path, '/target'),
+                          'cannot decode the type turtlesim/Pose of topic /target')
+    assert_untouched(output, tmp_path)
+
+
 def test_damaged_bag_leaves_no_output(tmp_path, sessions):
     bag_path = tmp_path / 'damaged.bag'
     subprocess.run([PYTHON, GENERATOR, '--kind', 'second_turtle', '--seed', '9', '--duration',
