@@ -16,3 +16,15 @@ $(FER_BAG): $(FER_BAG_SOURCES)
 
 answers: $(FER_BAG) $(wildcard bags/stage_exploration_*.bag) ## write media/answers.md from the FER bag and the JMBAG in the package name
 	$(RUN) python3 tools/make_answers.py --bag $(FER_BAG) --output media/answers.md
+
+# Real laser data (not in the package): the Intel and ACES CARMEN logs, when present.
+REAL_LOGS := ../shared/data/real
+.PHONY: real-bags
+real-bags: $(DATA)/intel-corrected.bag $(DATA)/aces-corrected.bag ## convert the Intel and ACES CARMEN logs (../shared/data/real) to bags in data/
+
+$(DATA)/%-corrected.bag: tools/carmen_to_bag.py src/$(PKG)/carmen.py src/$(PKG)/fer_bag.py
+	@[ -f $(REAL_LOGS)/$*-corrected.log.gz ] \
+	  || { echo "real-bags: $(REAL_LOGS)/$*-corrected.log.gz is not here" >&2; exit 1; }
+	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
+	@mkdir -p $(DATA)
+	$(RUN) python3 tools/carmen_to_bag.py $(REAL_LOGS)/$*-corrected.log.gz $@
