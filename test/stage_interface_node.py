@@ -1,0 +1,268 @@
+#!/usr/bin/env python3
+"""rostest: scripts/stage_sim.py speaks stage_ros's interface, in a world this test writes.
+
+The simulator runs at speed-up 5 on a 6 m x 4 m room (test/stage_testworld.py). Checked:
+topics and types, frames and the tf chain (three /tf messages a step, no /tf_static), the
+LaserScan and Odometry field conventions, sim time at the set speed-up, scan ranges against
+ray casting on the room's wall segments, a cmd_vel moving the robot along the commanded arc,
+the 0.2 s watchdog stopping it, and reset_positions.
+"""
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+import rosgraph
+import rospy
+import rostest
+import tf2_ros
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from std_srvs.srv import Empty
+from tf2_msgs.msg import TFMessage
+
+from lab3_0036465831.raycast import cast_scans
+from lab3_0036465831.sim_core import compose, integrate_diff_drive
+from lab3_0036465831.stage_world import Pose2D
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import stage_testworld  # noqa: E402
+
+PACKAGE = 'lab3_0036465831'
+SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                         'scripts', 'stage_sim.py')
+SPEEDUP = 5.0
+COMMAND = (0.3, 0.4)
+
+
+def yaw_of(orientation):
+    return 2.0 * math.atan2(orientation.z, orientation.w)
+
+
+def wait_until(condition, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return condition()
+
+
+class Recorder:
+    """Keep every message of a topic with the wall time it arrived."""
+
+    def __init__(self, topic, message_type):
+        self.lock = threading.Lock()
+        self.items = []
+        self.subscriber = rospy.Subscriber(topic, message_type, self.callback, queue_size=1000)
+
+    def callback(self, msg):
+        with self.lock:
+            self.items.append((time.monotonic(), msg))
+
+    def messages(self):
+        with self.lock:
+            return [msg for _, msg in self.items]
+
+    def timed(self):
+        with self.lock:
+            return list(self.items)
+
+
+class TestStageInterface(unittest.TestCase):
+    """One simulator run; each test reads a part of what it published."""
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('stage_interface_test')
+        cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_stage_')
+        cls.world_path = stage_testworld.write_test_world(cls.workdir.name)
+        cls.recorders = {
+            'scan': Recorder('base_scan', LaserScan), 'odom': Recorder('odom', Odometry),
+            'truth': Recorder('base_pose_ground_truth', Odometry),
+            'clock': Recorder('/clock', Clock), 'tf': Recorder('/tf', TFMessage)}
+        cls.tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(600))
+        cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer)
+        cls.cmd_publisher = rospy.Publisher('cmd_vel', Twist, queue_size=10)
+        # rosrun would ask which of several stage_sim.py to run (the workspace lives
+        # inside the package), so the script is run by path.
+        cls.sim = subprocess.Popen(
+            [sys.executable, SIMULATOR, '_world:=%s' % cls.world_path,
+             '_speedup:=%g' % SPEEDUP], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        cls.started = wait_until(lambda: len(cls.recorders['odom'].messages()) >= 10, 30.0)
+        # Drive: one command per clock tick, for 3 s of sim time, then nothing.
+        cls.commanding = True
+        cls.command_stamps = []
+        cls.clock_driver = rospy.Subscriber('/clock', Clock, cls.drive, queue_size=1)
+        wait_until(lambda: len(cls.command_stamps) >= 30, 30.0)
+        cls.commanding = False
+        wait_until(lambda: False, 2.0)
+        rospy.wait_for_service('reset_positions', 10.0)
+        cls.reset_stamp = cls.recorders['odom'].messages()[-1].header.stamp
+        rospy.ServiceProxy('reset_positions', Empty)()
+        wait_until(lambda: False, 0.5)
+        cls.master_topics = dict(rosgraph.Master('/stage_interface_test').getTopicTypes())
+        cls.publications = rosgraph.Master('/stage_interface_test').getSystemState()[0]
+        cls.use_sim_time = rospy.get_param('/use_sim_time', None)
+
+    @classmethod
+    def drive(cls, msg):
+        if cls.commanding:
+            twist = Twist()
+            twist.linear.x, twist.angular.z = COMMAND
+            cls.cmd_publisher.publish(twist)
+            cls.command_stamps.append(msg.clock)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.sim.send_signal(signal.SIGINT)
+        try:
+            cls.sim.wait(10.0)
+        except subprocess.TimeoutExpired:
+            cls.sim.kill()
+        cls.workdir.cleanup()
+
+    def test_topics_types_and_use_sim_time(self):
+        self.assertTrue(self.started, 'the simulator published no odometry')
+        expected = {'/base_scan': 'sensor_msgs/LaserScan', '/odom': 'nav_msgs/Odometry',
+                    '/base_pose_ground_truth': 'nav_msgs/Odometry',
+                    '/clock': 'rosgraph_msgs/Clock', '/tf': 'tf2_msgs/TFMessage'}
+        for topic, message_type in expected.items():
+            self.assertEqual(self.master_topics.get(topic), message_type, topic)
+        published = {topic for topic, nodes in self.publications if '/stage' in nodes}
+        self.assertEqual(published, set(expected) | {'/rosout'})
+        self.assertIs(self.use_sim_time, True)
+
+    def test_tf_is_three_messages_a_step_with_the_step_stamp(self):
+        messages = self.recorders['tf'].messages()
+        self.assertGreater(len(messages), 30)
+        by_stamp = {}
+        for message in messages:
+            self.assertEqual(len(message.transforms), 1)
+            transform = message.transforms[0]
+            by_stamp.setdefault(transform.header.stamp, set()).add(
+                (transform.header.frame_id, transform.child_frame_id))
+        chain = {('odom', 'base_footprint'), ('base_footprint', 'base_link'),
+                 ('base_link', 'base_laser_link')}
+        stamps = sorted(by_stamp)[1:-1]  # the first and last step may be cut
+        for stamp in stamps:
+            self.assertEqual(by_stamp[stamp], chain, stamp)
+        mount = self.tf_buffer.lookup_transform('base_link', 'base_laser_link', rospy.Time())
+        translation = mount.transform.translation
+        self.assertAlmostEqual(translation.x, stage_testworld.LASER_POSE[0])
+        self.assertAlmostEqual(translation.y, stage_testworld.LASER_POSE[1])
+        self.assertAlmostEqual(translation.z, stage_testworld.ROBOT_HEIGHT)
+        identity = self.tf_buffer.lookup_transform('base_footprint', 'base_link', rospy.Time())
+        self.assertEqual(identity.transform.rotation.w, 1.0)
+
+    def test_odometry_fields_and_tf_agree(self):
+        for odom in self.recorders['odom'].messages()[5:]:
+            self.assertEqual(odom.header.frame_id, 'odom')
+            self.assertEqual(odom.child_frame_id, '')
+        for truth in self.recorders['truth'].messages():
+            self.assertEqual(truth.header.frame_id, 'odom')
+            self.assertEqual(truth.child_frame_id, '')
+        odom = self.recorders['odom'].messages()[20]
+        transform = self.tf_buffer.lookup_transform('odom', 'base_footprint',
+                                                    odom.header.stamp)
+        self.assertAlmostEqual(transform.transform.translation.x, odom.pose.pose.position.x)
+        self.assertAlmostEqual(transform.transform.translation.y, odom.pose.pose.position.y)
+        self.assertAlmostEqual(yaw_of(transform.transform.rotation),
+                               yaw_of(odom.pose.pose.orientation))
+
+    def test_sim_time_steps_of_100_ms_at_the_speedup(self):
+        timed = self.recorders['clock'].timed()
+        clocks = [msg.clock.to_sec() for _, msg in timed]
+        steps = np.diff(clocks)
+        self.assertTrue(np.allclose(steps, 0.1, atol=1e-9), steps[:10])
+        wall = timed[-1][0] - timed[0][0]
+        rate = (clocks[-1] - clocks[0]) / wall
+        print('sim time rate %.2f x wall (speedup %g)' % (rate, SPEEDUP))
+        self.assertGreater(rate, 0.85 * SPEEDUP)
+        self.assertLess(rate, 1.1 * SPEEDUP)
+
+    def test_scan_fields_and_ranges_equal_ray_casting(self):
+        scans = {scan.header.stamp: scan for scan in self.recorders['scan'].messages()}
+        truths = self.recorders['truth'].messages()
+        compared = 0
+        for truth in truths[::7]:
+            scan = scans.get(truth.header.stamp)
+            if scan is None:
+                continue
+            self.assertEqual(scan.header.frame_id, 'base_laser_link')
+            self.assertEqual((scan.time_increment, scan.scan_time, scan.range_min), (0, 0, 0))
+            self.assertAlmostEqual(scan.range_max, 8.0)
+            self.assertAlmostEqual(scan.angle_min, -math.radians(135.0), places=6)
+            self.assertAlmostEqual(scan.angle_increment, math.radians(1.0), places=6)
+            self.assertEqual(len(scan.ranges), 271)
+            self.assertEqual(len(scan.intensities), 271)
+            robot = Pose2D(truth.pose.pose.position.x, truth.pose.pose.position.y,
+                           yaw_of(truth.pose.pose.orientation))
+            laser = compose(robot, Pose2D(*stage_testworld.LASER_POSE[:2], 0.0))
+            expected, _ = cast_scans(np.array([[laser.x, laser.y]]), np.array([laser.yaw]),
+                                     scan.angle_min, scan.angle_increment, len(scan.ranges),
+                                     stage_testworld.wall_segments())
+            error = np.abs(np.array(scan.ranges) - np.minimum(expected[0], scan.range_max))
+            self.assertGreaterEqual(np.mean(error < 1e-4), 0.97)
+            self.assertLessEqual(error.max(), stage_testworld.PIXEL + 1e-4)
+            self.assertTrue(all(i == 1.0 for i in scan.intensities))  # a closed room
+            compared += 1
+        self.assertGreaterEqual(compared, 5)
+
+    def test_cmd_vel_moves_the_robot_along_the_arc_and_the_watchdog_stops_it(self):
+        odoms = [msg for msg in self.recorders['odom'].messages()
+                 if msg.header.stamp <= self.reset_stamp]
+        moving = [i for i, msg in enumerate(odoms) if msg.twist.twist.linear.x != 0.0]
+        self.assertGreaterEqual(len(moving), 25)
+        for i in moving[1:]:
+            self.assertAlmostEqual(odoms[i].twist.twist.linear.x, COMMAND[0])
+            self.assertAlmostEqual(odoms[i].twist.twist.angular.z, COMMAND[1])
+            previous = odoms[i - 1].pose.pose
+            current = odoms[i].pose.pose
+            expected = integrate_diff_drive(
+                Pose2D(previous.position.x, previous.position.y, yaw_of(previous.orientation)),
+                COMMAND[0], COMMAND[1], 0.1)
+            self.assertAlmostEqual(current.position.x, expected.x, places=9)
+            self.assertAlmostEqual(current.position.y, expected.y, places=9)
+            self.assertAlmostEqual(yaw_of(current.orientation), expected.yaw, places=9)
+        # The watchdog: the robot moves for at most 0.2 s of sim time after the last
+        # command, then stands still with a zero twist.
+        last_command = self.command_stamps[-1]
+        after = [msg for msg in odoms if msg.header.stamp > last_command]
+        still = [msg for msg in after
+                 if (msg.header.stamp - last_command).to_sec() > 0.2 + 0.1 + 1e-6]
+        self.assertGreater(len(still), 5)
+        resting = still[0].pose.pose.position
+        for msg in still:
+            self.assertEqual(msg.twist.twist.linear.x, 0.0)
+            self.assertEqual(msg.twist.twist.angular.z, 0.0)
+            self.assertEqual((msg.pose.pose.position.x, msg.pose.pose.position.y),
+                             (resting.x, resting.y))
+        moved_after = [msg for msg in after if msg.twist.twist.linear.x != 0.0]
+        self.assertLessEqual(len(moved_after), 3)
+
+    def test_reset_positions_returns_to_the_start(self):
+        after = [msg for msg in self.recorders['odom'].messages()
+                 if msg.header.stamp > self.reset_stamp]
+        self.assertTrue(after)
+        before = [msg for msg in self.recorders['odom'].messages()
+                  if msg.header.stamp <= self.reset_stamp]
+        self.assertGreater(abs(before[-1].pose.pose.position.x), 0.3)
+        final = after[-1].pose.pose
+        self.assertAlmostEqual(final.position.x, 0.0, places=9)
+        self.assertAlmostEqual(final.position.y, 0.0, places=9)
+        truth = self.recorders['truth'].messages()[-1].pose.pose.position
+        self.assertAlmostEqual(truth.x, stage_testworld.ROBOT_POSE[0], places=9)
+        self.assertAlmostEqual(truth.y, stage_testworld.ROBOT_POSE[1], places=9)
+
+
+if __name__ == '__main__':
+    rostest.rosrun(PACKAGE, 'stage_interface', TestStageInterface)
