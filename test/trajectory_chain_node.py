@@ -157,6 +157,7 @@ class TestTrajectoryOnChainBag(unittest.TestCase):
             self.assertEqual(len(still_start), 1)
             self.assertLessEqual(len(still_end), 1)
             rate = len(moving) / (scenario.MOVE_END - scenario.MOVE_START)
+            print('points per second of motion: %.1f' % rate)
             self.assertGreaterEqual(rate, 24.0)
             self.assertLessEqual(rate, 31.0)
             self.assert_close(points[-1], self.reference_position(
