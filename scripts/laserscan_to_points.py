@@ -74,7 +74,9 @@ class LaserScanToPoints:
         self.scans_since_start = 0
         self.previous_pose = None
         self.max_points_warned = False
-        self.points_publisher = rospy.Publisher('points', Marker, queue_size=10)
+        # One scan per marker: room for bursts (a busy RViz); a map marker can be megabytes.
+        self.points_publisher = rospy.Publisher(
+            'points', Marker, queue_size=10 if self.accumulate_points else 100)
         self.scan_subscriber = rospy.Subscriber('scan', LaserScan, self.scan_callback,
                                                 queue_size=100, buff_size=1 << 22)
 

@@ -29,7 +29,8 @@ class LaserScanToPoints:
         """Set up the marker and the publisher, then subscribe."""
         self.projector = ScanProjector()
         self.points_marker = make_points_marker(POINT_SCALE, POINT_COLOR)
-        self.points_publisher = rospy.Publisher('points', Marker, queue_size=10)
+        # One scan per marker: room for bursts (a busy RViz).
+        self.points_publisher = rospy.Publisher('points', Marker, queue_size=100)
         self.scan_subscriber = rospy.Subscriber('scan', LaserScan, self.scan_callback,
                                                 queue_size=100)
 

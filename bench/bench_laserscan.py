@@ -1,0 +1,313 @@
+"""Benchmark the laser nodes' per-scan processing and a whole-bag replay (issue 6).
+
+    bash tools/rosenv python3 bench/bench_laserscan.py [--bag data/fer-bc-ground-floor.bag]
+        [--scans 400] [--rates 10,20,40,80,160] [--no-replay]
+
+1. Per scan, on the same scans of the bag and the same tf2 transforms (looked up once
+   beforehand, at each scan's stamp; the lookup is timed on its own), side by side:
+   - node: what laserscan_to_points.py does after its lookup: the cached-table numpy
+     projection with the beam rule, the planar transform, the Point list of the marker;
+   - laser_geometry + tf2_sensor_msgs: LaserProjection.projectLaser, do_transform_cloud,
+     then the Point list from the transformed cloud;
+   - per point: the assignment's loop (angle += increment), one PointStamped per valid
+     beam through tf2_geometry_msgs.do_transform_point, one Point each.
+   The ratios to the node are printed, and the node's own split (numpy / Point list).
+2. Whole-bag replay: a master on a free port, laserscan_to_points.py (per-scan mode, so
+   every scan must give one marker) fed by ``rosbag play --clock -r R --hz 100R`` for each
+   rate in turn, a fresh node per rate; a scan counts as delivered when a marker with its
+   stamp arrives. Reports the highest rate that drops no scan, and the node's CPU time per
+   scan there.
+"""
+import argparse
+import math
+import os
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+import warnings
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
+DEFAULT_BAG = os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag')
+NODE = os.path.join(REPO, 'scripts', 'laserscan_to_points.py')
+SCAN_TOPIC = '/scan_front'
+
+
+def _load(bag_path, count, skip_seconds):
+    """Return ``count`` scans after ``skip_seconds`` and the map <- laser transform of each."""
+    import rosbag
+    import rospy
+    import tf2_py
+    core = tf2_py.BufferCore(rospy.Duration(3600.0))
+    # Transforms read from a bag are rosbag's own classes; tf2 warns but reads them right.
+    warnings.filterwarnings('ignore', message='(translation|rotation) should be of type')
+    scans = []
+    with rosbag.Bag(bag_path) as bag:
+        start = bag.get_start_time() + skip_seconds
+        for topic, message, _ in bag.read_messages(topics=['/tf', '/tf_static', SCAN_TOPIC]):
+            if topic == SCAN_TOPIC:
+                if message.header.stamp.to_sec() >= start and len(scans) < count:
+                    scans.append(message)
+                continue
+            for transform in message.transforms:
+                if topic == '/tf_static':
+                    core.set_transform_static(transform, 'bench')
+                else:
+                    core.set_transform(transform, 'bench')
+            if len(scans) >= count and message.transforms[0].header.stamp > scans[-1].header.stamp:
+                break
+    transforms = [core.lookup_transform_core('map', scan.header.frame_id, scan.header.stamp)
+                  for scan in scans]
+    return core, scans, transforms
+
+
+def _best_per_scan(function, scans, transforms, repeats):
+    """Return the best (over ``repeats``) mean seconds per scan of function(scan, transform)."""
+    best = math.inf
+    for _ in range(repeats):
+        started = time.perf_counter()
+        for scan, transform in zip(scans, transforms):
+            function(scan, transform)
+        best = min(best, (time.perf_counter() - started) / len(scans))
+    return best
+
+
+def bench_per_scan(bag_path, count, repeats):
+    """Time the three ways of turning a scan into fixed-frame marker points; print a table."""
+    import rospy
+    import tf2_geometry_msgs
+    import tf2_sensor_msgs
+    from geometry_msgs.msg import Point, PointStamped
+    from laser_geometry import LaserProjection
+    from sensor_msgs import point_cloud2
+
+    from lab3_0036465831.markers import points_from_xy
+    from lab3_0036465831.planar import pose_from_transform, transform_points
+    from lab3_0036465831.scan_geometry import ScanProjector
+
+    core, scans, transforms = _load(bag_path, count, 30.0)
+    projector = ScanProjector()
+    laser_projection = LaserProjection()
+
+    def node_numpy(scan, transform):
+        x, y = projector.project(scan.ranges, scan.angle_min, scan.angle_increment,
+                                 scan.range_min, scan.range_max)
+        return transform_points(x, y, pose_from_transform(transform.transform))
+
+    def node(scan, transform):
+        return points_from_xy(*node_numpy(scan, transform))
+
+    def node_genpy_points(scan, transform):
+        x, y = node_numpy(scan, transform)
+        return [Point(px, py, 0.0) for px, py in zip(x.tolist(), y.tolist())]
+
+    def laser_geometry_tf2(scan, transform):
+        cloud = laser_projection.projectLaser(scan)
+        cloud = tf2_sensor_msgs.do_transform_cloud(cloud, transform)
+        return [Point(x, y, z) for x, y, z in
+                point_cloud2.read_points(cloud, field_names=('x', 'y', 'z'))]
+
+    def per_point(scan, transform):
+        points = []
+        angle = scan.angle_min
+        for value in scan.ranges:
+            if math.isfinite(value) and value != 0.0 and scan.range_min <= value < scan.range_max:
+                stamped = PointStamped()
+                stamped.header = scan.header
+                stamped.point.x = value * math.cos(angle)
+                stamped.point.y = value * math.sin(angle)
+                result = tf2_geometry_msgs.do_transform_point(stamped, transform).point
+                points.append(Point(result.x, result.y, 0.0))
+            angle += scan.angle_increment
+        return points
+
+    def lookup(scan, transform):
+        return core.lookup_transform_core('map', scan.header.frame_id, scan.header.stamp)
+
+    # The same points from all three (a benchmark of wrong code would mean nothing).
+    for scan, transform in zip(scans[:5], transforms[:5]):
+        reference = [(p.x, p.y) for p in per_point(scan, transform)]
+        for other in (node, laser_geometry_tf2):
+            got = [(p.x, p.y) for p in other(scan, transform)]
+            assert len(got) == len(reference) and all(
+                abs(a[0] - b[0]) < 1e-4 and abs(a[1] - b[1]) < 1e-4
+                for a, b in zip(got, reference)), other.__name__
+    valid = sum(len(node(scan, t)) for scan, t in zip(scans, transforms)) / len(scans)
+    rospy.logdebug('bench: %d scans loaded', len(scans))
+    rows = [
+        ('node (numpy + fast Point list)', node, repeats),
+        ('  of which numpy projection + transform', node_numpy, repeats),
+        ('  node maths + genpy Point(x, y, z)', node_genpy_points, repeats),
+        ('laser_geometry + tf2_sensor_msgs', laser_geometry_tf2, max(1, repeats // 3)),
+        ('per point tf2_geometry_msgs loop', per_point, max(1, repeats // 3)),
+        ('tf2 lookup at the scan stamp (both)', lookup, repeats),
+    ]
+    print('Per-scan cost on %d scans of %s (%d beams, %.0f valid points per scan):'
+          % (len(scans), os.path.basename(bag_path), len(scans[0].ranges), valid))
+    times = {}
+    for label, function, runs in rows:
+        times[label] = _best_per_scan(function, scans, transforms, runs)
+    node_time = times[rows[0][0]]
+    for label, _, _ in rows:
+        print('  %-42s %8.3f ms/scan  %6.1fx the node'
+              % (label, 1e3 * times[label], times[label] / node_time))
+    print('  ratio laser_geometry + tf2_sensor_msgs / node: %.1f'
+          % (times[rows[3][0]] / node_time))
+    print('  ratio per-point tf2_geometry_msgs / node:      %.1f'
+          % (times[rows[4][0]] / node_time))
+    return len(scans)
+
+
+# ------------------------------------------------------------------------ replay part
+
+def _free_port():
+    with socket.socket() as probe:
+        probe.bind(('localhost', 0))
+        return probe.getsockname()[1]
+
+
+def _cpu_seconds(pid):
+    """Return the user + system CPU seconds of a process (Linux /proc)."""
+    with open('/proc/%d/stat' % pid) as stream:
+        fields = stream.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+class _StampCounter:
+    """Distinct header stamps of the markers on /points, read from the raw bytes."""
+
+    def __init__(self):
+        import rospy
+        self.lock = threading.Lock()
+        self.stamps = set()
+        self.subscriber = rospy.Subscriber('/points', rospy.AnyMsg, self._callback,
+                                           queue_size=None, buff_size=1 << 24)
+
+    def _callback(self, message):
+        stamp = struct.unpack_from('<II', message._buff, 4)
+        with self.lock:
+            self.stamps.add(stamp)
+
+    def count(self):
+        with self.lock:
+            return len(self.stamps)
+
+
+def _mappable_scan_count(bag_path):
+    """Return (scans, scans with /tf after their stamp): tf2 cannot interpolate the others."""
+    import rosbag
+    with rosbag.Bag(bag_path) as bag:
+        last_tf = max(message.transforms[-1].header.stamp for _, message, _ in
+                      bag.read_messages(topics=['/tf']))
+        stamps = [message.header.stamp for _, message, _ in
+                  bag.read_messages(topics=[SCAN_TOPIC])]
+    return len(stamps), sum(stamp <= last_tf for stamp in stamps)
+
+
+def _wait(condition, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not condition():
+        time.sleep(0.05)
+    return condition()
+
+
+def bench_replay(bag_path, rates):
+    """Replay the whole bag at increasing rates; print drops per rate and the best rate."""
+    port = _free_port()
+    env = dict(os.environ, ROS_MASTER_URI='http://localhost:%d' % port)
+    os.environ['ROS_MASTER_URI'] = env['ROS_MASTER_URI']
+    master = subprocess.Popen(['roscore', '-p', str(port)], stdin=subprocess.DEVNULL,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    try:
+        import rosgraph
+        import rospy
+        if not _wait(lambda: rosgraph.is_master_online(env['ROS_MASTER_URI']), 20):
+            raise RuntimeError('the master on port %d did not start' % port)
+        rosgraph.Master('/bench').setParam('/use_sim_time', True)
+        rospy.init_node('bench_laserscan', disable_signals=True)
+        scans, total = _mappable_scan_count(bag_path)
+        print('Whole-bag replay of %s (%d scans, %d before the last /tf), per-scan mode, one '
+              'node per rate; load average %.1f:'
+              % (os.path.basename(bag_path), scans, total, os.getloadavg()[0]))
+        best = None
+        for rate in rates:
+            result = _replay_once(bag_path, rate, total, env)
+            print('  -r %-6g %5.1f s wall, %5d/%d scans mapped, %d dropped, %d tf exceptions,'
+                  ' node CPU %.2f ms/scan'
+                  % (rate, result['wall'], result['mapped'], total, total - result['mapped'],
+                     result['tf_errors'], 1e3 * result['cpu'] / total))
+            if result['mapped'] != total:
+                break
+            best = rate
+        if best is None:
+            print('  no rate tried replayed the bag without drops')
+        else:
+            print('  highest rate without a dropped scan: -r %g' % best)
+    finally:
+        master.terminate()
+        master.wait(20)
+
+
+def _replay_once(bag_path, rate, total, env):
+    import rosgraph
+    counter = _StampCounter()
+    log_path = os.path.join('/tmp', 'bench_laserscan_node_%d.log' % os.getpid())
+    with open(log_path, 'w') as log:
+        node = subprocess.Popen([NODE, 'scan:=%s' % SCAN_TOPIC, '__name:=bench_node'],
+                                stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.DEVNULL,
+                                env=env)
+    try:
+        def ready():
+            _, subscribers, _ = rosgraph.Master('/bench').getSystemState()
+            table = dict((topic, nodes) for topic, nodes in subscribers)
+            return ('/bench_node' in table.get(SCAN_TOPIC, ())
+                    and counter.subscriber.get_num_connections() > 0)
+        if not _wait(ready, 30):
+            raise RuntimeError('the node under test did not come up')
+        cpu_before = _cpu_seconds(node.pid)
+        started = time.monotonic()
+        subprocess.run(['rosbag', 'play', '--clock', '--quiet', '--wait-for-subscribers',
+                        '--rate=%g' % rate, '--hz=%g' % max(100.0, 100.0 * rate), bag_path],
+                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, check=True,
+                       env=env)
+        wall = time.monotonic() - started
+        _wait(lambda: counter.count() >= total, 5.0)
+        cpu = _cpu_seconds(node.pid) - cpu_before
+        with open(log_path) as log:
+            tf_errors = sum(line.startswith('Tf exception:') for line in log)
+        return {'wall': wall, 'mapped': counter.count(), 'tf_errors': tf_errors, 'cpu': cpu}
+    finally:
+        counter.subscriber.unregister()
+        node.terminate()
+        node.wait(20)
+        os.remove(log_path)
+
+
+def main(argv=None):
+    """Parse the command line and run the benchmarks."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--bag', default=DEFAULT_BAG, help='bag with /scan_front and tf')
+    parser.add_argument('--scans', type=int, default=400, help='scans for the per-scan part')
+    parser.add_argument('--repeats', type=int, default=6, help='timed runs (best is kept)')
+    parser.add_argument('--rates', default='10,20,40,80,160',
+                        help='comma-separated rosbag play rates to try, ascending')
+    parser.add_argument('--no-replay', action='store_true', help='skip the replay part')
+    args = parser.parse_args(argv)
+    if not os.path.exists(args.bag):
+        print('bench_laserscan.py: no such bag: %s (make data)' % args.bag, file=sys.stderr)
+        return 1
+    try:
+        rates = [float(rate) for rate in args.rates.split(',') if rate.strip()]
+    except ValueError:
+        print('bench_laserscan.py: --rates must be numbers: %s' % args.rates, file=sys.stderr)
+        return 1
+    bench_per_scan(args.bag, args.scans, args.repeats)
+    if not args.no_replay:
+        bench_replay(args.bag, rates)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
