@@ -11,6 +11,7 @@ on /chaser/pose and one lab3_0036465831/ChaserStatus per pose on /chaser/status.
 """
 import argparse
 import collections
+import os
 import struct
 import sys
 import time
@@ -138,11 +139,17 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
                  % (target_topic, bag_path, _topics_list(bag)))
         chaser_readers = _position_readers(chaser_connections)
         target_readers = _position_readers(target_connections)
-        with bagio.atomic_bag_writer(output_path) as out_bag:
-            messages = bagio.stream_raw_messages(bag, chaser_connections + target_connections,
-                                                 progress)
-            tracker, written = _follow_chase(messages, chaser_readers, target_readers,
-                                             _PoseWriter(out_bag, chaser_connections[0]))
+        if os.path.isdir(output_path):
+            raise Lab3Error('cannot write %s: a directory of that name is in the way'
+                            % output_path)
+        try:
+            with bagio.atomic_bag_writer(output_path) as out_bag:
+                messages = bagio.stream_raw_messages(
+                    bag, chaser_connections + target_connections, progress)
+                tracker, written = _follow_chase(messages, chaser_readers, target_readers,
+                                                 _PoseWriter(out_bag, chaser_connections[0]))
+        except OSError as err:  # e.g. the disk is full; the writer removed its temporary file
+            raise Lab3Error('cannot write %s: %s' % (output_path, err.strerror or err)) from err
     if tracker.average_velocity is None:
         warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
              'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))
@@ -177,6 +184,7 @@ class _ProgressBar:
         if self._drawn:
             self._stream.write('\r' + ' ' * (self.WIDTH + 16) + '\r')
             self._stream.flush()
+            self._drawn = False
 
 
 def main(argv=None) -> int:
@@ -189,10 +197,12 @@ def main(argv=None) -> int:
     parser.add_argument('target_topic', help='the chase target pose topic, e.g. /turtle2/pose')
     args = parser.parse_args(argv)
 
+    progress = _ProgressBar(sys.stderr)
+
     def warn(text: str) -> None:
+        progress.close()
         print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
 
-    progress = _ProgressBar(sys.stderr)
     try:
         result = process_turtle_chase(args.bag, args.target_topic, progress, warn)
     except Lab3Error as err:

@@ -10,7 +10,9 @@ import math
 import os
 import pty
 import re
+import resource
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -293,6 +295,31 @@ def assert_untouched(output, directory):
     with open(output, 'rb') as previous:
         assert previous.read() == b'previous result'
     assert [f for f in os.listdir(str(directory)) if f.endswith('.tmp')] == []
+
+
+def test_a_directory_in_the_way_of_the_output(sessions, tmp_path):
+    bag_path = str(tmp_path / 'chase.bag')
+    shutil.copyfile(sessions['mouse'], bag_path)
+    os.mkdir(bag_path[:-4] + '_processed.bag')
+    assert_one_line_error(run_script(bag_path, '/mouse/pose'), 'a directory of that name')
+    assert sorted(os.listdir(str(tmp_path))) == ['chase.bag', 'chase_processed.bag']
+
+
+def _small_file_size_limit():
+    """In the child: files may not grow past 64 KB, as on a full disk (EFBIG, no signal)."""
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+
+
+def test_full_disk_leaves_no_partial_output(sessions, tmp_path):
+    bag_path = str(tmp_path / 'chase.bag')
+    shutil.copyfile(sessions['second_turtle'], bag_path)
+    output = prepared_output(bag_path)
+    result = subprocess.run([SCRIPT, bag_path, '/turtle2/pose'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, universal_newlines=True, timeout=120,
+                            preexec_fn=_small_file_size_limit)
+    assert_one_line_error(result, r'cannot write .*chase_processed\.bag: File too large')
+    assert_untouched(output, tmp_path)
 
 
 def test_missing_bag(tmp_path):
