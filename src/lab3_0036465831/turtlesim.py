@@ -325,6 +325,7 @@ class _ChaseSession:
 
     def records(self) -> Iterator[Record]:
         """Run the session tick by tick; yield each message once nothing can precede it."""
+        self._log_recorder_start()
         tick_time = self._start + self._rng.uniform(0.0, UPDATE_PERIOD)
         while tick_time < self._end:
             self._run_events_before(tick_time)
@@ -335,8 +336,22 @@ class _ChaseSession:
             tick_time += UPDATE_PERIOD
         yield from self._recorded_before(int(round(self._end * 1e9)))
 
+    def _recorded_topics(self):
+        topics = ['/rosout', '/turtle1/cmd_vel', '/turtle1/pose', self._target_topic]
+        if self._kind == 'second_turtle':
+            topics.append('/turtle2/cmd_vel')
+        return sorted(topics)
+
+    def _log_recorder_start(self) -> None:
+        """``rosbag record -o chase_<kind> TOPICS...`` logs each subscription, as it does."""
+        recorder = '/record_%d' % int(self._start * 1e9 - 1e8)
+        for index, topic in enumerate(self._recorded_topics()):
+            self._log(self._start + 0.0002 * index, Log.INFO, recorder,
+                      'Subscribing to %s' % topic, '/tmp/binarydeb/ros-noetic-rosbag-1.16.0/'
+                      'src/recorder.cpp', 'Recorder::subscribe', 261, ['/rosout'])
+
     def _emit(self, publish_time: float, topic: str, pytype: type, data: bytes) -> None:
-        record_time = publish_time + self._rng.uniform(0.0001, 0.0009)  # recorder latency
+        record_time = publish_time + self._rng.uniform(0.0001, 0.0004)  # recorder latency
         self._sequence += 1
         heapq.heappush(self._queue, (int(round(record_time * 1e9)), self._sequence, topic,
                                      pytype, data))
@@ -414,7 +429,7 @@ class _ChaseSession:
         if self._turtle1_command is not None:
             self._turtle1.command(*self._turtle1_command)
             self._turtle1_command = None
-        publish_time = tick_time + self._rng.uniform(0.00005, 0.0004)
+        publish_time = tick_time + self._rng.uniform(0.00005, 0.00025)
         for name, turtle in (('turtle1', self._turtle1), ('turtle2', self._turtle2)):
             if turtle is None:
                 continue

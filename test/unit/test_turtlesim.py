@@ -5,6 +5,7 @@ import re
 import struct
 
 import pytest
+from rosgraph_msgs.msg import Log
 
 from lab3_0036465831 import chase, turtlesim
 
@@ -208,3 +209,14 @@ def test_second_turtle_target_must_be_a_turtlesim_pose():
         records('second_turtle', target_type='geometry_msgs/Point')
     with pytest.raises(ValueError):
         records('cat')
+
+
+@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+def test_recorder_logs_its_subscriptions_first_and_records_just_those(kind):
+    recorded = records(kind)
+    logs = [Log().deserialize(r.data) for r in recorded if r.topic == '/rosout']
+    subscribed = [log.msg[len('Subscribing to '):] for log in logs
+                  if log.msg.startswith('Subscribing to ')]
+    assert recorded[0].topic == '/rosout' and logs[0].msg.startswith('Subscribing to ')
+    assert all(log.name.startswith('/record_') for log in logs[:len(subscribed)])
+    assert sorted(subscribed) == sorted({r.topic for r in recorded})
