@@ -29,3 +29,7 @@ bags/$(CHASE_SECOND_TURTLE)_processed.bag: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(
 bags/$(CHASE_MOUSE)_processed.bag: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PROCESSOR)
 	$(RUN) scripts/process_turtle_chase.py $< /mouse/pose
 	mkdir -p bags && mv $(DATA)/$(CHASE_MOUSE)_processed.bag $@
+
+.PHONY: bench-chase
+bench-chase: ## time process_turtle_chase.py against a plain rosbag read+write; memory on a 10x bag
+	$(RUN) python3 bench/bench_process_turtle_chase.py

@@ -232,7 +232,8 @@ def stream_raw_messages(bag: rosbag.Bag, connections: Sequence,
 
     The order is exactly ``bag.read_messages``': by record time, ties by connection order,
     then by position in the file. Only one chunk is held at a time; a bag whose chunks
-    overlap in time (rare) is read through rosbag's index instead.
+    overlap in time (rare), an encrypted or a version 1.2 bag is read through rosbag's
+    index instead.
 
     Args:
         bag: a bag from ``open_bag_streaming`` (or ``open_bag``).
@@ -246,7 +247,8 @@ def stream_raw_messages(bag: rosbag.Bag, connections: Sequence,
             if connection in connections}
     by_id = {connection.id: connection for connection in connections}
     chunks = bag._chunks
-    if bag.version != 200 or not _chunks_in_time_order(chunks):
+    encrypted = not isinstance(bag._encryptor, rosbag.bag._ROSBagNoEncryptor)
+    if bag.version != 200 or encrypted or not _chunks_in_time_order(chunks):
         yield from _stream_through_index(bag, connections)
         return
     pending = []

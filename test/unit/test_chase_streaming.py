@@ -183,3 +183,15 @@ def test_damaged_chunk_is_a_clear_error(tmp_path):
         bag_file.write(b'\x00' * 64)
     with pytest.raises(Lab3Error, match='damaged chunk'):
         streamed(path, ['/a'])
+
+
+def test_encrypted_bags_go_through_rosbag(tmp_path, monkeypatch):
+    path = write_bag(tmp_path / 'ties.bag', with_ties(500))
+    chunk_reads = []
+    monkeypatch.setattr(bagio, '_message_records', lambda chunk: chunk_reads.append(chunk))
+    with bagio.open_bag_streaming(str(path)) as bag:
+        bag._encryptor = object()  # stands for rosbag's AES encryptor: chunks are ciphertext
+        got = [(m.topic, m.time, m.data, m.datatype, m.md5sum) for m in
+               bagio.stream_raw_messages(bag, bagio.bag_connections(bag, ['/a', '/b']))]
+    assert chunk_reads == []
+    assert got == through_rosbag(path, ['/a', '/b'])
