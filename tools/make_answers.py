@@ -28,14 +28,17 @@ def make(bag_path: str, output: str, jmbag: str = None, stage_bag: str = None,
         jmbag = answers.jmbag_from_package(package)
     j = answers.j_of(jmbag)
     fer = answers.read_bag_facts(bag_path, j)
+    # The sheet names the recording's folder, not its dated name: re-recording the same
+    # Stage setup leaves the sheet as it is.
+    source = '`%s`' % os.path.basename(stage_bag) if stage_bag else None
     if stage_bag is None:
         stage_bag = answers.find_stage_bag(os.path.join(TOP, 'bags'))
+        source = 'the stage_exploration bag in `bags/`'
     if stage_bag is None:
         stage = answers.stage_conventions()
         source = "stage_ros's conventions (there is no stage_exploration bag yet)"
     else:
         stage = answers.read_bag_facts(stage_bag, 1)
-        source = '`%s`' % os.path.basename(stage_bag)
     text = answers.render(package, jmbag, fer, stage, source)
     directory = os.path.dirname(os.path.abspath(output))
     if not os.path.isdir(directory):
