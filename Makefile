@@ -5,6 +5,8 @@ PKG := $(shell sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)
 # Run a command in the sourced workspace.
 RUN := bash tools/rosenv
 DATA := data
+# The catkin workspace, outside the package (tools/ws_path.sh says why).
+WS := $(shell bash tools/ws_path.sh)
 
 .DEFAULT_GOAL := help
 .PHONY: help setup build test unit rostest lint shell demo clean rename
@@ -15,7 +17,7 @@ help: ## list the targets
 	  | sed 's/^\([^:]*\):.*## \(.*\)/\1\t\2/' \
 	  | awk -F'\t' '{printf "  %-18s %s\n", $$1, $$2}'
 
-setup: ## install missing Debian ROS 1 packages, lay .ws/ and build it (idempotent)
+setup: ## install missing Debian ROS 1 packages, lay the catkin workspace and build it (idempotent)
 	@bash tools/setup.sh
 
 build: setup ## same as setup
@@ -45,6 +47,6 @@ rename: ## rename the package to lab3_JMBAG: make rename JMBAG=00xxxxxxxx
 	done
 
 clean: ## remove the workspace build and generated data (not the committed bags)
-	rm -rf .ws/build .ws/devel $(DATA)
+	rm -rf $(WS)/build $(WS)/devel $(DATA)
 
 -include mk/*.mk

@@ -2,5 +2,5 @@
 .PHONY: bench-laser
 
 bench-laser: $(DATA)/fer-bc-ground-floor.bag ## benchmark laserscan_to_points: per-scan cost vs laser_geometry + tf2, fastest lossless replay rate
-	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
+	@[ -f $(WS)/devel/setup.bash ] || $(MAKE) --no-print-directory setup
 	$(RUN) python3 bench/bench_laserscan.py --bag $(DATA)/fer-bc-ground-floor.bag

@@ -4,6 +4,7 @@
 #   tools/run_tests.sh                   everything
 #   STAGES="unit rostest" tools/run_tests.sh
 #   ROSTESTS="test/a.test" tools/run_tests.sh   only these suites
+#   LAB3_RESULTS=DIR: where the JUnit results go (default: the workspace's test_results/)
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -12,7 +13,7 @@ cd "$top"
 source env.sh || exit 1
 pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
 stages="${STAGES:-flake8 catkin_lint py38 unit rostest}"
-results="$top/.ws/test_results"
+results="${LAB3_RESULTS:-$LAB3_WS/test_results}"
 rm -rf "$results"
 mkdir -p "$results"
 failed_checks=()
@@ -50,13 +51,13 @@ for path in sys.argv[1:]:
 sys.exit(0 if ok else 1)
 PY
   fi
-  # vermin finds 3.9+ APIs (not only syntax); it comes from PyPI into .ws/venv.
-  if [ ! -x .ws/venv/bin/vermin ]; then
-    /usr/bin/python3 -m venv .ws/venv >/dev/null 2>&1 || python3 -m venv .ws/venv
-    .ws/venv/bin/pip install -q vermin >/dev/null 2>&1 || true
+  # vermin finds 3.9+ APIs (not only syntax); it comes from PyPI into the workspace's venv/.
+  if [ ! -x "$LAB3_WS"/venv/bin/vermin ]; then
+    /usr/bin/python3 -m venv "$LAB3_WS/venv" >/dev/null 2>&1 || python3 -m venv "$LAB3_WS/venv"
+    "$LAB3_WS"/venv/bin/pip install -q vermin >/dev/null 2>&1 || true
   fi
-  if [ -x .ws/venv/bin/vermin ]; then
-    .ws/venv/bin/vermin --no-tips --violations -t=3.8- --eval-annotations \
+  if [ -x "$LAB3_WS"/venv/bin/vermin ]; then
+    "$LAB3_WS"/venv/bin/vermin --no-tips --violations -t=3.8- --eval-annotations \
       --backport typing "${files[@]}" || return 1
     echo "vermin: every file runs on Python 3.8"
   elif [ -z "$py38" ]; then
@@ -82,7 +83,7 @@ run_rostests() {
       echo "    ok ($((SECONDS - start)) s)"
     else
       rc=1
-      echo "    FAILED ($((SECONDS - start)) s); log: .ws/test_results/$(basename "$f").log"
+      echo "    FAILED ($((SECONDS - start)) s); log: $results/$(basename "$f").log"
       tail -40 "$results/$(basename "$f").log"
     fi
   done
@@ -92,7 +93,7 @@ run_rostests() {
 for stage in $stages; do
   case "$stage" in
     flake8) check flake8 /usr/bin/python3 -m flake8 . ;;
-    catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$top/.ws/src/$pkg" ;;
+    catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$LAB3_WS/src/$pkg" ;;
     py38) check py38 run_py38 ;;
     unit) check unit run_unit ;;
     rostest) check rostest run_rostests ;;

@@ -22,19 +22,22 @@ if [ "${#missing[@]}" -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-# 2. The workspace: .ws/src/<pkg> links back to this clone.
-mkdir -p .ws/src
-if [ ! -L ".ws/src/$pkg" ] || [ "$(readlink ".ws/src/$pkg")" != "$top" ]; then
-  rm -rf ".ws/src/$pkg"
-  ln -s "$top" ".ws/src/$pkg"
+# 2. The workspace (outside the package, see tools/ws_path.sh): src/<pkg> links to this clone.
+ws="$(bash tools/ws_path.sh "$top")"
+mkdir -p "$ws/src"
+if [ ! -L "$ws/src/$pkg" ] || [ "$(readlink "$ws/src/$pkg")" != "$top" ]; then
+  rm -rf "${ws:?}/src/$pkg"
+  ln -s "$top" "$ws/src/$pkg"
 fi
 # Drop links left by a renamed package.
-for link in .ws/src/*; do
-  [ "$link" = ".ws/src/$pkg" ] || { [ -L "$link" ] && rm -f "$link"; } || true
+for link in "$ws"/src/*; do
+  [ "$link" = "$ws/src/$pkg" ] || { [ -L "$link" ] && rm -f "$link"; } || true
 done
+# A workspace from before it moved out of the clone.
+[ ! -d .ws/devel ] || rm -rf .ws
 
 # 3. Build, when a build input changed since the last build.
-stamp=".ws/devel/.lab3_built"
+stamp="$ws/devel/.lab3_built"
 need_build=0
 [ -f "$stamp" ] || need_build=1
 if [ "$need_build" -eq 0 ]; then
@@ -42,16 +45,16 @@ if [ "$need_build" -eq 0 ]; then
     \( -name '*.msg' -o -name package.xml -o -name CMakeLists.txt -o -name setup.py \
        -o -name '*.test' -o -path 'scripts/*' \) -print -quit)"
   [ -z "$newer" ] || need_build=1
-  [ -d ".ws/devel/lib/python3/dist-packages/$pkg/msg" ] || need_build=1
+  [ -d "$ws/devel/lib/python3/dist-packages/$pkg/msg" ] || need_build=1
   [ "$(cat "$stamp")" = "$top:$pkg" ] || need_build=1
 fi
 if [ "$need_build" -eq 1 ]; then
-  echo "setup: building the catkin workspace in .ws/"
-  [ "$(cat "$stamp" 2>/dev/null)" = "$top:$pkg" ] || rm -rf .ws/build .ws/devel
-  (cd .ws && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+  echo "setup: building the catkin workspace in $ws"
+  [ "$(cat "$stamp" 2>/dev/null)" = "$top:$pkg" ] || rm -rf "$ws/build" "$ws/devel"
+  (cd "$ws" && PWD="$ws" catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 \
      -DCMAKE_BUILD_TYPE=Release > build.log 2>&1) || {
-    tail -30 .ws/build.log >&2
-    echo "setup: catkin_make failed; the whole log is .ws/build.log" >&2
+    tail -30 "$ws/build.log" >&2
+    echo "setup: catkin_make failed; the whole log is $ws/build.log" >&2
     exit 1
   }
   echo "$top:$pkg" > "$stamp"
