@@ -185,12 +185,19 @@ def test_damaged_chunk_is_a_clear_error(tmp_path):
         streamed(path, ['/a'])
 
 
+class _StandInEncryptor:
+    """Not rosbag's no-op encryptor, but decrypts as it does (the data is plain)."""
+
+    def __getattr__(self, name):
+        return getattr(rosbag.bag._ROSBagNoEncryptor(), name)
+
+
 def test_encrypted_bags_go_through_rosbag(tmp_path, monkeypatch):
     path = write_bag(tmp_path / 'ties.bag', with_ties(500))
     chunk_reads = []
     monkeypatch.setattr(bagio, '_message_records', lambda chunk: chunk_reads.append(chunk))
     with bagio.open_bag_streaming(str(path)) as bag:
-        bag._encryptor = object()  # stands for rosbag's AES encryptor: chunks are ciphertext
+        bag._encryptor = _StandInEncryptor()  # as if AES: the chunks would be ciphertext
         got = [(m.topic, m.time, m.data, m.datatype, m.md5sum) for m in
                bagio.stream_raw_messages(bag, bagio.bag_connections(bag, ['/a', '/b']))]
     assert chunk_reads == []
