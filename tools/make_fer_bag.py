@@ -21,6 +21,9 @@ DEFAULT_OUTPUT = os.path.join('data', 'fer-bc-ground-floor.bag')
 
 def generate(output: str, seed: int) -> dict:
     """Write the bag, the floor plan JSON and its image; return a summary."""
+    directory = os.path.dirname(os.path.abspath(output))
+    if not os.path.isdir(directory):  # before a minute of work, not after it
+        raise Lab3Error('output directory does not exist: %s' % directory)
     plan = floorplan.ground_floor()
     trajectory = fer_bag.mission()
     started = time.monotonic()
