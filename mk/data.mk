@@ -10,7 +10,7 @@ fer-bag: $(FER_BAG) ## (re)generate data/fer-bc-ground-floor.bag and its floor p
 
 # Also writes $(DATA)/fer-bc-ground-floor.walls.json and .png (the ground truth).
 $(FER_BAG): $(FER_BAG_SOURCES)
-	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
+	@[ -f $(WS)/devel/setup.bash ] || $(MAKE) --no-print-directory setup
 	@mkdir -p $(DATA)
 	$(RUN) python3 tools/make_fer_bag.py --output $@
 
@@ -25,6 +25,6 @@ real-bags: $(DATA)/intel-corrected.bag $(DATA)/aces-corrected.bag ## convert the
 $(DATA)/%-corrected.bag: tools/carmen_to_bag.py src/$(PKG)/carmen.py src/$(PKG)/fer_bag.py
 	@[ -f $(REAL_LOGS)/$*-corrected.log.gz ] \
 	  || { echo "real-bags: $(REAL_LOGS)/$*-corrected.log.gz is not here" >&2; exit 1; }
-	@[ -f .ws/devel/setup.bash ] || $(MAKE) --no-print-directory setup
+	@[ -f $(WS)/devel/setup.bash ] || $(MAKE) --no-print-directory setup
 	@mkdir -p $(DATA)
 	$(RUN) python3 tools/carmen_to_bag.py $(REAL_LOGS)/$*-corrected.log.gz $@
