@@ -5,11 +5,14 @@ import re
 import struct
 
 import pytest
+import rosbag
 from rosgraph_msgs.msg import Log
 
 from lab3_0036465831 import chase, turtlesim
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+REAL_BAG = os.path.abspath(os.path.join(REPO, '..', 'shared', 'data', 'real',
+                                        'turtle_tf_chase_2014-03-31.bag'))
 DT = turtlesim.UPDATE_PERIOD
 
 
@@ -19,6 +22,17 @@ def test_pose_type_is_the_real_turtlesim_pose():
     assert pose._md5sum == '863b248d5016ca62ea2e895ae5265cf9'
     assert list(pose.__slots__) == ['x', 'y', 'theta', 'linear_velocity', 'angular_velocity']
     assert list(pose._slot_types) == ['float32'] * 5
+
+
+@pytest.mark.skipif(not os.path.exists(REAL_BAG), reason='the real recording %s is absent '
+                    '(only in the development tree)' % REAL_BAG)
+def test_pose_definition_and_rate_match_a_real_turtlesim_recording():
+    with rosbag.Bag(REAL_BAG) as bag:
+        (connection,) = [c for c in bag._connections.values() if c.topic == '/turtle1/pose']
+        times = [t.to_nsec() for _, _, t in bag.read_messages(topics=['/turtle1/pose'])]
+    assert connection.msg_def == turtlesim.POSE_DEFINITION
+    assert connection.md5sum == turtlesim.pose_class()._md5sum
+    assert (times[-1] - times[0]) / (len(times) - 1) * 1e-9 == pytest.approx(DT, rel=1e-3)
 
 
 def test_world_and_spawn_point_are_turtlesims():
