@@ -4,6 +4,7 @@
 Usage (in the sourced workspace, e.g. through tools/rosenv):
   python3 tools/screenshot.py fer   [--bag data/fer-bc-ground-floor.bag] [--out media/map_fer.png]
   python3 tools/screenshot.py stage [--out media/map_stage.png] [--duration SIM_S]
+                                    [--record bags/stage_exploration]
   python3 tools/screenshot.py check PNG...
 
 `fer` replays the whole bag with accumulation on into the trajectory and mapping nodes,
@@ -12,9 +13,12 @@ stand-in with rviz/lab3_stage.rviz. When the replay or the exploration is over a
 map marker has arrived, the RViz window is captured (`import -window`). RViz runs on a
 private Xvfb display with software GL unless --visible is given (then on $DISPLAY, for a
 person to watch), under a private ROS master (port 11911 or the next free one), never the
-default 11311. `check` tells whether PNGs look like an RViz frame with a map in it.
+default 11311. With --record the exploration is recorded as the assignment asks
+(PREFIX_<date>.bag with /tf and /base_scan); the new bag replaces older PREFIX_*.bag only
+when the whole run succeeded. `check` tells whether PNGs look like an RViz frame with a map.
 """
 import argparse
+import glob
 import os
 import re
 import signal
@@ -324,12 +328,6 @@ def _say(msg):
     print('screenshot: %s' % msg, file=sys.stderr, flush=True)
 
 
-def _node_cmd(script, *args):
-    # The script itself rather than rosrun: a workspace laid inside the package makes
-    # rosrun see several copies of each script and ask which one to run.
-    return [os.path.join(TOP, 'scripts', script)] + list(args)
-
-
 def _package_name():
     with open(os.path.join(TOP, 'package.xml'), encoding='utf-8') as f:
         return re.search(r'<name>\s*([^<\s]+)\s*</name>', f.read()).group(1)
@@ -344,21 +342,41 @@ def _start_rviz(session, config):
     return rviz
 
 
-def _finish(session, monitor, rviz, out, settle):
-    """Wait for the last marker to settle and RViz to draw it; capture; report."""
-    deadline = time.time() + 120
+def _finish(session, monitor, rviz, out, settle, timeout=180):
+    """Wait for the last marker to settle and RViz to draw it; capture; report.
+
+    RViz may still be working through queued markers when the last one was sent, so the
+    window is captured every couple of seconds until two captures in a row show the same
+    3D view: then RViz has drawn everything it was sent.
+    """
+    deadline = time.time() + timeout
     while time.time() < deadline:
         last = max(monitor.marker_wall.values() or [0.0])
         if time.time() - last > settle:
             break
         time.sleep(0.5)
-    time.sleep(settle)
-    if rviz.poll() is not None:
-        raise ScreenshotError('RViz died during the run:\n%s' % session.log_tail('rviz'))
-    window = session.rviz_window()
-    if window is None:
-        raise ScreenshotError('the RViz window is gone')
-    session.capture(window, out)
+    previous = None
+    while True:
+        time.sleep(settle)
+        if rviz.poll() is not None:
+            raise ScreenshotError('RViz died during the run:\n%s' % session.log_tail('rviz'))
+        window = session.rviz_window()
+        if window is None:
+            raise ScreenshotError('the RViz window is gone')
+        session.capture(window, out)
+        frame = load_png(out)
+        try:
+            top, bottom, left, right = find_view(frame)
+            view = frame[top:bottom, left:right]
+        except ScreenshotError:
+            view = frame
+        if previous is not None and previous.shape == view.shape \
+                and np.array_equal(previous, view):
+            break
+        if time.time() > deadline:
+            _say('RViz is still drawing after %d s; keeping the last capture' % timeout)
+            break
+        previous = view
     points = monitor.points('points')
     trajectory = monitor.points('robot_positions')
     length = float(np.linalg.norm(np.diff(trajectory[:, :2], axis=0), axis=1).sum()) \
@@ -368,46 +386,49 @@ def _finish(session, monitor, rviz, out, settle):
 
 
 def run_fer(args, session):
-    """Replay the FER bag into the nodes and RViz; capture the accumulated map."""
+    """Replay the FER bag with launch/fer.launch (accumulating) into RViz; capture the map."""
     import rosbag
     bag_path = os.path.abspath(args.bag)
     if not os.path.isfile(bag_path):
         raise ScreenshotError('no bag %s (make data builds it)' % args.bag)
     with rosbag.Bag(bag_path) as bag:
-        duration = bag.get_end_time() - bag.get_start_time()
-    session.run(['rosparam', 'set', '/use_sim_time', 'true'])
+        start_time, end_time = bag.get_start_time(), bag.get_end_time()
     monitor = _Monitor()
-    nodes = [
-        session.start('trajectory', _node_cmd('trajectory_visualization.py')),
-        session.start('mapping', _node_cmd('laserscan_to_points.py', 'scan:=/scan_front',
-                                           '_accumulate_points:=true')),
-    ]
     rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3.rviz'))
-    time.sleep(3)
-    for node in nodes:
-        if node.poll() is not None:
-            raise ScreenshotError('%s exited at start:\n%s'
-                                  % (node.lab3_name, session.log_tail(node.lab3_name)))
-    _say('replaying %s (%.0f s of data) at %gx' % (args.bag, duration, args.rate))
-    play = session.start('play', ['rosbag', 'play', '--clock', '-q', '-r', str(args.rate),
-                                  bag_path])
-    start = time.time()
-    expected = duration / args.rate
-    last_report = 0.0
-    while play.poll() is None:
-        time.sleep(0.5)
-        if time.time() - last_report > 10:
-            last_report = time.time()
-            _say('  %3.0f%% (%d map points so far)'
-                 % (min(100.0, 100.0 * (time.time() - start) / expected),
-                    len(monitor.points('points'))))
-        if time.time() - start > 3 * expected + 60:
-            raise ScreenshotError('the replay takes far longer than %.0f s' % expected)
-    if play.returncode != 0:
-        raise ScreenshotError('rosbag play failed:\n%s' % session.log_tail('play'))
+    _say('replaying %s (%.0f s of data, all of it) at %gx with launch/fer.launch'
+         % (os.path.relpath(bag_path), end_time - start_time, args.rate))
+    launch = session.start('fer', ['roslaunch', _package_name(), 'fer.launch',
+                                   'bag:=%s' % bag_path, 'rate:=%g' % args.rate, 'start:=0',
+                                   'accumulate_points:=true', 'rviz:=false'])
+    _wait_for_run(session, monitor, launch, start_time, end_time, args.rate)
     stats = _finish(session, monitor, rviz, args.out, settle=3.0)
     stats['on_walls'] = _share_on_walls(bag_path, monitor.points('points'))
     return stats
+
+
+def _wait_for_run(session, monitor, launch, start_time, end_time, rate):
+    """Wait until the sim clock reaches end_time or stops; report progress every 10 s."""
+    expected = (end_time - start_time) / rate
+    started = time.time()
+    last_report = 0.0
+    while True:
+        time.sleep(0.5)
+        if launch.poll() is not None:
+            break
+        clock = monitor.clock.to_sec() if monitor.clock is not None else None
+        if clock is not None and (clock >= end_time - 0.05
+                                  or time.time() - monitor.clock_wall > 5.0):
+            break
+        if time.time() - last_report > 10:
+            last_report = time.time()
+            done = 0.0 if clock is None else (clock - start_time) / (end_time - start_time)
+            _say('  %3.0f%%, %d map points so far' % (100 * min(1.0, max(0.0, done)),
+                                                      len(monitor.points('points'))))
+        if time.time() - started > 3 * expected + 90:
+            raise ScreenshotError('the run takes far longer than %.0f s:\n%s'
+                                  % (expected, session.log_tail(launch.lab3_name)))
+    if monitor.clock is None:
+        raise ScreenshotError('no /clock ever came:\n%s' % session.log_tail(launch.lab3_name))
 
 
 def _share_on_walls(bag_path, points, tolerance=0.05):
@@ -424,32 +445,47 @@ def _share_on_walls(bag_path, points, tolerance=0.05):
 
 
 def run_stage(args, session):
-    """Explore the Stage stand-in with the autopilot and RViz; capture the map."""
-    launch = ['roslaunch', _package_name(), 'stage.launch', 'rviz:=false', 'autopilot:=true',
-              'speedup:=%g' % args.speedup, 'duration:=%g' % args.duration]
+    """Explore the Stage stand-in with launch/stage.launch's autopilot; capture the map.
+
+    With --record, the launch's recorder writes PREFIX_<date>.bag (/tf and /base_scan) and
+    the launch ends with the autopilot; RViz, started apart, keeps the last markers.
+    """
+    launch_args = ['autopilot:=true', 'rviz:=false', 'speedup:=%g' % args.speedup,
+                   'duration:=%g' % args.duration]
+    prefix = os.path.abspath(args.record) if args.record else None
+    old_bags = set(glob.glob(prefix + '_*.bag')) if prefix else set()
+    if prefix:
+        launch_args += ['record:=true', 'bag_prefix:=%s' % prefix]
     monitor = _Monitor()
     rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3_stage.rviz'))
-    _say('exploring Stage for %g s of sim time at %gx' % (args.duration, args.speedup))
-    sim = session.start('stage', launch)
-    start = time.time()
-    expected = args.duration / args.speedup
-    last_report = 0.0
-    while True:
-        time.sleep(0.5)
-        if sim.poll() is not None:
-            break
-        clock = monitor.clock.to_sec() if monitor.clock is not None else 0.0
-        if monitor.clock is not None and time.time() - monitor.clock_wall > 5.0:
-            break                                   # the simulator stopped
-        if clock >= args.duration:
-            break
-        if time.time() - last_report > 10:
-            last_report = time.time()
-            _say('  sim time %.0f / %g s (%d map points so far)'
-                 % (clock, args.duration, len(monitor.points('points'))))
-        if time.time() - start > 3 * expected + 90:
-            raise ScreenshotError('the exploration takes far longer than %.0f s' % expected)
-    stats = _finish(session, monitor, rviz, args.out, settle=2.0)
+    _say('exploring the Stage world for %g s of sim time at %gx with launch/stage.launch%s'
+         % (args.duration, args.speedup, ', recording' if prefix else ''))
+    launch = session.start('stage', ['roslaunch', _package_name(), 'stage.launch']
+                           + launch_args)
+    try:
+        # The autopilot drives for `duration` s from the first sim second or so.
+        _wait_for_run(session, monitor, launch, 0.0, args.duration + 1.0, args.speedup)
+        if prefix:
+            try:
+                launch.wait(60)
+            except subprocess.TimeoutExpired:
+                raise ScreenshotError('stage.launch did not end after the autopilot') from None
+        stats = _finish(session, monitor, rviz, args.out, settle=2.0)
+    except BaseException:
+        if prefix:
+            session.stop(launch)
+            for path in set(glob.glob(prefix + '_*.bag*')) - old_bags:
+                os.unlink(path)
+        raise
+    if prefix:
+        session.stop(launch)
+        new_bags = sorted(set(glob.glob(prefix + '_*.bag')) - old_bags)
+        if len(new_bags) != 1:
+            raise ScreenshotError('expected one new %s_*.bag, found %d'
+                                  % (args.record, len(new_bags)))
+        for path in old_bags:                   # the new recording replaces the old
+            os.unlink(path)
+        stats['bag'] = new_bags[0]
     return stats
 
 
@@ -491,10 +527,12 @@ def main(argv=None):
             one.add_argument('--rate', type=float, default=4.0,
                              help='rosbag play rate (default 4)')
         else:
-            one.add_argument('--duration', type=float, default=240.0,
-                             help='sim seconds of exploration (default 240)')
+            one.add_argument('--duration', type=float, default=120.0,
+                             help='sim seconds of exploration (default 120)')
             one.add_argument('--speedup', type=float, default=4.0,
                              help='simulator speed-up (default 4)')
+            one.add_argument('--record', metavar='PREFIX',
+                             help='also record the exploration (rosbag record -o PREFIX)')
     one = sub.add_parser('check')
     one.add_argument('png', nargs='+')
     args = parser.parse_args(argv)
@@ -512,6 +550,8 @@ def main(argv=None):
     print('Wrote %s: %d map points, trajectory of %d positions (%.1f m), in %.0f s'
           % (os.path.relpath(args.out), stats['map_points'], stats['trajectory_points'],
              stats['trajectory_length'], time.time() - started))
+    if stats.get('bag'):
+        print('  recorded %s (/tf and /base_scan)' % os.path.relpath(stats['bag']))
     if stats.get('on_walls') is not None:
         print('  %.1f%% of the map points lie within 5 cm of the ground-truth walls'
               % (100 * stats['on_walls']))
