@@ -21,6 +21,7 @@
 import argparse
 import math
 import os
+import signal
 import socket
 import struct
 import subprocess
@@ -63,15 +64,21 @@ def _load(bag_path, count, skip_seconds):
     return core, scans, transforms
 
 
-def _best_per_scan(function, scans, transforms, repeats):
-    """Return the best (over ``repeats``) mean seconds per scan of function(scan, transform)."""
-    best = math.inf
+def _interleaved_best(functions, scans, transforms, repeats, chunk=50):
+    """Return each function's seconds per scan: the best time of each chunk of scans over
+    ``repeats`` rounds, the functions taking turns chunk by chunk (fair under a busy CPU)."""
+    chunks = [(scans[i:i + chunk], transforms[i:i + chunk]) for i in range(0, len(scans), chunk)]
+    best = [[math.inf] * len(chunks) for _ in functions]
     for _ in range(repeats):
-        started = time.perf_counter()
-        for scan, transform in zip(scans, transforms):
-            function(scan, transform)
-        best = min(best, (time.perf_counter() - started) / len(scans))
-    return best
+        for chunk_index, (chunk_scans, chunk_transforms) in enumerate(chunks):
+            for function_index, function in enumerate(functions):
+                started = time.perf_counter()
+                for scan, transform in zip(chunk_scans, chunk_transforms):
+                    function(scan, transform)
+                elapsed = time.perf_counter() - started
+                if elapsed < best[function_index][chunk_index]:
+                    best[function_index][chunk_index] = elapsed
+    return [sum(row) / len(scans) for row in best]
 
 
 def bench_per_scan(bag_path, count, repeats):
@@ -137,26 +144,23 @@ def bench_per_scan(bag_path, count, repeats):
     valid = sum(len(node(scan, t)) for scan, t in zip(scans, transforms)) / len(scans)
     rospy.logdebug('bench: %d scans loaded', len(scans))
     rows = [
-        ('node (numpy + fast Point list)', node, repeats),
-        ('  of which numpy projection + transform', node_numpy, repeats),
-        ('  node maths + genpy Point(x, y, z)', node_genpy_points, repeats),
-        ('laser_geometry + tf2_sensor_msgs', laser_geometry_tf2, max(1, repeats // 3)),
-        ('per point tf2_geometry_msgs loop', per_point, max(1, repeats // 3)),
-        ('tf2 lookup at the scan stamp (both)', lookup, repeats),
+        ('node (numpy + fast Point list)', node),
+        ('  of which numpy projection + transform', node_numpy),
+        ('  node maths + genpy Point(x, y, z)', node_genpy_points),
+        ('laser_geometry + tf2_sensor_msgs', laser_geometry_tf2),
+        ('per point tf2_geometry_msgs loop', per_point),
+        ('tf2 lookup at the scan stamp (both)', lookup),
     ]
-    print('Per-scan cost on %d scans of %s (%d beams, %.0f valid points per scan):'
-          % (len(scans), os.path.basename(bag_path), len(scans[0].ranges), valid))
-    times = {}
-    for label, function, runs in rows:
-        times[label] = _best_per_scan(function, scans, transforms, runs)
-    node_time = times[rows[0][0]]
-    for label, _, _ in rows:
+    print('Per-scan cost on %d scans of %s (%d beams, %.0f valid points per scan), best of %d '
+          'interleaved rounds, load average %.1f:'
+          % (len(scans), os.path.basename(bag_path), len(scans[0].ranges), valid, repeats,
+             os.getloadavg()[0]))
+    times = _interleaved_best([function for _, function in rows], scans, transforms, repeats)
+    for (label, _), seconds in zip(rows, times):
         print('  %-42s %8.3f ms/scan  %6.1fx the node'
-              % (label, 1e3 * times[label], times[label] / node_time))
-    print('  ratio laser_geometry + tf2_sensor_msgs / node: %.1f'
-          % (times[rows[3][0]] / node_time))
-    print('  ratio per-point tf2_geometry_msgs / node:      %.1f'
-          % (times[rows[4][0]] / node_time))
+              % (label, 1e3 * seconds, seconds / times[0]))
+    print('  ratio laser_geometry + tf2_sensor_msgs / node: %.1f' % (times[3] / times[0]))
+    print('  ratio per-point tf2_geometry_msgs / node:      %.1f' % (times[4] / times[0]))
     return len(scans)
 
 
@@ -232,8 +236,8 @@ def bench_replay(bag_path, rates):
               'node per rate; load average %.1f:'
               % (os.path.basename(bag_path), scans, total, os.getloadavg()[0]))
         best = None
-        for rate in rates:
-            result = _replay_once(bag_path, rate, total, env)
+        for index, rate in enumerate(rates):
+            result = _replay_once(bag_path, rate, total, env, 'bench_node_%d' % index)
             print('  -r %-6g %5.1f s wall, %5d/%d scans mapped, %d dropped, %d tf exceptions,'
                   ' node CPU %.2f ms/scan'
                   % (rate, result['wall'], result['mapped'], total, total - result['mapped'],
@@ -250,22 +254,22 @@ def bench_replay(bag_path, rates):
         master.wait(20)
 
 
-def _replay_once(bag_path, rate, total, env):
+def _replay_once(bag_path, rate, total, env, name):
     import rosgraph
     counter = _StampCounter()
     log_path = os.path.join('/tmp', 'bench_laserscan_node_%d.log' % os.getpid())
     with open(log_path, 'w') as log:
-        node = subprocess.Popen([NODE, 'scan:=%s' % SCAN_TOPIC, '__name:=bench_node'],
+        node = subprocess.Popen([NODE, 'scan:=%s' % SCAN_TOPIC, '__name:=%s' % name],
                                 stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.DEVNULL,
                                 env=env)
     try:
         def ready():
             _, subscribers, _ = rosgraph.Master('/bench').getSystemState()
             table = dict((topic, nodes) for topic, nodes in subscribers)
-            return ('/bench_node' in table.get(SCAN_TOPIC, ())
+            return ('/' + name in table.get(SCAN_TOPIC, ())
                     and counter.subscriber.get_num_connections() > 0)
         if not _wait(ready, 30):
-            raise RuntimeError('the node under test did not come up')
+            raise RuntimeError('the node under test did not come up (rate %g)' % rate)
         cpu_before = _cpu_seconds(node.pid)
         started = time.monotonic()
         subprocess.run(['rosbag', 'play', '--clock', '--quiet', '--wait-for-subscribers',
@@ -280,8 +284,12 @@ def _replay_once(bag_path, rate, total, env):
         return {'wall': wall, 'mapped': counter.count(), 'tf_errors': tf_errors, 'cpu': cpu}
     finally:
         counter.subscriber.unregister()
-        node.terminate()
-        node.wait(20)
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(20)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            node.wait()
         os.remove(log_path)
 
 
@@ -303,9 +311,13 @@ def main(argv=None):
     except ValueError:
         print('bench_laserscan.py: --rates must be numbers: %s' % args.rates, file=sys.stderr)
         return 1
-    bench_per_scan(args.bag, args.scans, args.repeats)
-    if not args.no_replay:
-        bench_replay(args.bag, rates)
+    try:
+        bench_per_scan(args.bag, args.scans, args.repeats)
+        if not args.no_replay:
+            bench_replay(args.bag, rates)
+    except (RuntimeError, OSError, subprocess.SubprocessError) as err:
+        print('bench_laserscan.py: %s' % err, file=sys.stderr)
+        return 1
     return 0
 
 

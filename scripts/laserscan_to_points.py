@@ -23,6 +23,16 @@ def _as_bool(value):
     return bool(value)
 
 
+def _number_param(name, default, convert):
+    """Return a private number parameter; warn and use the default when it is not one."""
+    value = rospy.get_param(name, default)
+    try:
+        return convert(value)
+    except (TypeError, ValueError):
+        rospy.logwarn('%s must be a number, not %r; using %r', name, value, default)
+        return default
+
+
 class LaserScanToPoints:
     """Publish laser scan points in the fixed frame; with accumulation, a map (Task 4).
 
@@ -44,22 +54,24 @@ class LaserScanToPoints:
     Publishes:
         points (visualization_msgs/Marker): a POINTS marker in the fixed frame, from the
             scan callback.
+
+    Without accumulation every scan is shown, even one from an unchanged pose: the
+    identical-pose rule of Task 4 g) belongs to the accumulation.
     """
 
     def __init__(self):
-        """Read the parameters, print them, set up tf2, the marker and the publisher, then
-        subscribe."""
+        """Read and print the parameters, set up tf2 and the marker, then subscribe."""
         # Task 4 a), g)
         self.fixed_frame_id = normalize_frame_id(
             str(rospy.get_param('~fixed_frame_id', 'map')))
         self.accumulate_points = _as_bool(rospy.get_param('~accumulate_points', False))
-        self.accumulate_every_n = int(rospy.get_param('~accumulate_every_n', 50))
+        self.accumulate_every_n = _number_param('~accumulate_every_n', 50, int)
         if self.accumulate_every_n < 1:
             rospy.logwarn('~accumulate_every_n must be at least 1, not %d; using 1',
                           self.accumulate_every_n)
             self.accumulate_every_n = 1
-        self.point_map = PointMap(float(rospy.get_param('~voxel_size', 0.0)),
-                                  int(rospy.get_param('~max_points', 0)))
+        self.point_map = PointMap(_number_param('~voxel_size', 0.0, float),
+                                  _number_param('~max_points', 0, int))
         print('Starting the LaserScan to points node.', flush=True)
         print('fixed_frame_id: %s' % self.fixed_frame_id, flush=True)
         print('accumulate_points: %s' % self.accumulate_points, flush=True)
