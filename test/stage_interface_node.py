@@ -92,8 +92,7 @@ class TestStageInterface(unittest.TestCase):
         cls.tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(600))
         cls.tf_listener = tf2_ros.TransformListener(cls.tf_buffer)
         cls.cmd_publisher = rospy.Publisher('cmd_vel', Twist, queue_size=10)
-        # rosrun would ask which of several stage_sim.py to run (the workspace lives
-        # inside the package), so the script is run by path.
+        # The script of this checkout, run by path (rosrun asks when it finds several).
         cls.sim = subprocess.Popen(
             [sys.executable, SIMULATOR, '_world:=%s' % cls.world_path,
              '_speedup:=%g' % SPEEDUP], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
