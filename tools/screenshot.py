@@ -41,6 +41,8 @@ FIRST_PORT = 11911
 BACKGROUND = (48, 48, 48)
 MIN_MARKER_SHARE = 0.01
 MIN_HUE_SHARE = 0.001
+# Share of the FER map's points that must lie within 5 cm of the ground-truth walls.
+MIN_ON_WALLS = 0.9
 
 
 class ScreenshotError(Exception):
@@ -219,7 +221,17 @@ class Session:
         os.environ['ROS_MASTER_URI'] = self.env['ROS_MASTER_URI']
         self.start('roscore', ['roscore', '-p', str(port)])
         self._wait(lambda: self._master_up(port), 20, 'the ROS master on port %d' % port)
+        # Both runs are on a sim clock (the bag's, the simulator's). RViz reads the
+        # parameter once at start, so it must be set before RViz starts.
+        self._wait(lambda: self._set_sim_time(), 20, 'the ROS master to answer')
         return self
+
+    def _set_sim_time(self):
+        try:
+            self.run(['rosparam', 'set', '/use_sim_time', 'true'], timeout=10)
+        except (ScreenshotError, subprocess.TimeoutExpired):
+            return False
+        return True
 
     def __exit__(self, *exc):
         self.stop_all()
@@ -377,6 +389,12 @@ def _finish(session, monitor, rviz, out, settle, timeout=180):
             _say('RViz is still drawing after %d s; keeping the last capture' % timeout)
             break
         previous = view
+    for line in session.log_tail('rviz', 200).splitlines():
+        if ('[ WARN]' in line or '[ERROR]' in line) and 'media_export' not in line:
+            _say('RViz: %s' % re.sub(r'\x1b\[[0-9;]*m', '', line).strip())
+    problems = map_frame_problems(load_png(out))
+    if problems:
+        raise ScreenshotError('%s does not look like a map: %s' % (out, '; '.join(problems)))
     points = monitor.points('points')
     trajectory = monitor.points('robot_positions')
     length = float(np.linalg.norm(np.diff(trajectory[:, :2], axis=0), axis=1).sum()) \
@@ -394,15 +412,20 @@ def run_fer(args, session):
     with rosbag.Bag(bag_path) as bag:
         start_time, end_time = bag.get_start_time(), bag.get_end_time()
     monitor = _Monitor()
-    rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3.rviz'))
+    rviz = _start_rviz(session, args.config or os.path.join(TOP, 'rviz', 'lab3.rviz'))
     _say('replaying %s (%.0f s of data, all of it) at %gx with launch/fer.launch'
          % (os.path.relpath(bag_path), end_time - start_time, args.rate))
     launch = session.start('fer', ['roslaunch', _package_name(), 'fer.launch',
                                    'bag:=%s' % bag_path, 'rate:=%g' % args.rate, 'start:=0',
                                    'accumulate_points:=true', 'rviz:=false'])
     _wait_for_run(session, monitor, launch, start_time, end_time, args.rate)
-    stats = _finish(session, monitor, rviz, args.out, settle=3.0)
+    stats = _finish(session, monitor, rviz, args.new_out, settle=3.0)
     stats['on_walls'] = _share_on_walls(bag_path, monitor.points('points'))
+    if stats['on_walls'] is not None and stats['on_walls'] < MIN_ON_WALLS:
+        raise ScreenshotError('the map is smeared: only %.1f%% of its points lie within 5 cm '
+                              'of the walls (a replay too fast for this machine? try a lower '
+                              '--rate); the capture is %s'
+                              % (100 * stats['on_walls'], args.new_out))
     return stats
 
 
@@ -457,7 +480,7 @@ def run_stage(args, session):
     if prefix:
         launch_args += ['record:=true', 'bag_prefix:=%s' % prefix]
     monitor = _Monitor()
-    rviz = _start_rviz(session, os.path.join(TOP, 'rviz', 'lab3_stage.rviz'))
+    rviz = _start_rviz(session, args.config or os.path.join(TOP, 'rviz', 'lab3_stage.rviz'))
     _say('exploring the Stage world for %g s of sim time at %gx with launch/stage.launch%s'
          % (args.duration, args.speedup, ', recording' if prefix else ''))
     launch = session.start('stage', ['roslaunch', _package_name(), 'stage.launch']
@@ -470,7 +493,7 @@ def run_stage(args, session):
                 launch.wait(60)
             except subprocess.TimeoutExpired:
                 raise ScreenshotError('stage.launch did not end after the autopilot') from None
-        stats = _finish(session, monitor, rviz, args.out, settle=2.0)
+        stats = _finish(session, monitor, rviz, args.new_out, settle=2.0)
     except BaseException:
         if prefix:
             session.stop(launch)
@@ -521,11 +544,13 @@ def main(argv=None):
         one.add_argument('--visible', action='store_true',
                          help='RViz on $DISPLAY instead of a private Xvfb')
         one.add_argument('--log-dir', help='where the processes\' logs go')
+        one.add_argument('--config', help='another RViz configuration (default: rviz/%s)'
+                         % ('lab3.rviz' if name == 'fer' else 'lab3_stage.rviz'))
         if name == 'fer':
             one.add_argument('--bag', default=os.path.join(TOP, 'data',
                                                            'fer-bc-ground-floor.bag'))
-            one.add_argument('--rate', type=float, default=4.0,
-                             help='rosbag play rate (default 4)')
+            one.add_argument('--rate', type=float, default=3.0,
+                             help='rosbag play rate (default 3)')
         else:
             one.add_argument('--duration', type=float, default=120.0,
                              help='sim seconds of exploration (default 120)')
@@ -540,13 +565,16 @@ def main(argv=None):
         return 1 if check(args.png) else 0
     runner = run_fer if args.what == 'fer' else run_stage
     started = time.time()
+    # The capture goes to a new file first: a failed run leaves the old screenshot alone.
+    args.new_out = os.path.join(os.path.dirname(os.path.abspath(args.out)),
+                                '.%s.new.png' % os.path.splitext(os.path.basename(args.out))[0])
     try:
         with Session(visible=args.visible, log_dir=args.log_dir) as session:
             stats = runner(args, session)
     except (ScreenshotError, OSError, subprocess.SubprocessError) as err:
         print('screenshot: %s' % err, file=sys.stderr)
         return 1
-    problems = map_frame_problems(load_png(args.out))
+    os.replace(args.new_out, args.out)
     print('Wrote %s: %d map points, trajectory of %d positions (%.1f m), in %.0f s'
           % (os.path.relpath(args.out), stats['map_points'], stats['trajectory_points'],
              stats['trajectory_length'], time.time() - started))
@@ -555,10 +583,6 @@ def main(argv=None):
     if stats.get('on_walls') is not None:
         print('  %.1f%% of the map points lie within 5 cm of the ground-truth walls'
               % (100 * stats['on_walls']))
-    if problems:
-        print('screenshot: %s does not look like a map: %s' % (args.out, '; '.join(problems)),
-              file=sys.stderr)
-        return 1
     return 0
 
 
