@@ -214,8 +214,8 @@ class Session:
             self._start_display()
         elif not self.env.get('DISPLAY'):
             raise ScreenshotError('--visible needs a desktop ($DISPLAY is not set)')
-        self.env['LIBGL_ALWAYS_SOFTWARE'] = '1' if not self.visible else \
-            self.env.get('LIBGL_ALWAYS_SOFTWARE', '0')
+        if not self.visible:
+            self.env['LIBGL_ALWAYS_SOFTWARE'] = '1'     # Xvfb has no GPU
         port = _free_port()
         self.env['ROS_MASTER_URI'] = 'http://localhost:%d' % port
         os.environ['ROS_MASTER_URI'] = self.env['ROS_MASTER_URI']
