@@ -6,6 +6,8 @@ at a high rate to laserscan_to_points.py with accumulate_points true and the def
 accumulate_every_n of 50. The final map must be exactly the scheduled scans (identical
 poses of the still start skipped) transformed by tf2 at their stamps, and its points must
 lie on the floor plan's walls: the share within 5 cm is printed and must be at least 95 %.
+The final map decides: an intermediate marker (each holds the whole map) may be dropped
+from the node's publisher queue when the machine is busy.
 """
 import os
 import shutil
@@ -72,8 +74,17 @@ class TestFerMap(unittest.TestCase):
 
     def test_map_is_exactly_the_scheduled_scans(self):
         self.assertEqual(self.node.stdout_lines(), lt.startup_lines('map', True, EVERY_N))
-        self.assertEqual(self.stamps,
-                         [self.scans[index].header.stamp for index, _ in self.expected])
+        # Each marker holds the whole map, so the final one decides. On a busy machine an
+        # intermediate marker may be dropped from the publisher's queue; none may be extra
+        # or out of order.
+        expected_stamps = [self.scans[index].header.stamp for index, _ in self.expected]
+        self.assertEqual(self.stamps[-1], expected_stamps[-1])
+        index_of = {stamp: index for index, stamp in enumerate(expected_stamps)}
+        for stamp in self.stamps:
+            self.assertIn(stamp, index_of)
+        positions = [index_of[stamp] for stamp in self.stamps]
+        self.assertEqual(positions, sorted(set(positions)))
+        self.assertGreater(len(self.stamps), 0.9 * len(expected_stamps))
         expected = np.vstack([points for _, points in self.expected])
         got = lt.marker_xy(self.final_map)
         self.assertEqual(got.shape, expected.shape)
@@ -83,9 +94,11 @@ class TestFerMap(unittest.TestCase):
         points = lt.marker_xy(self.final_map)
         distances = self.plan.distance_to_walls(points)
         share = float(np.mean(distances <= NEAR_WALL))
-        print('FER map: %d points from %d scans (%d in the bag, played at %gx in %.1f s); '
-              '%.2f %% within %.0f cm of the walls, median distance %.1f mm'
-              % (points.shape[0], len(self.stamps), len(self.scans), RATE, self.play_seconds,
+        print('FER map: %d points from %d scans (%d in the bag, played at %gx in %.1f s, '
+              '%d map markers received); %.2f %% within %.0f cm of the walls, median '
+              'distance %.1f mm'
+              % (points.shape[0], len(self.expected), len(self.scans), RATE, self.play_seconds,
+                 len(self.stamps),
                  100 * share, 100 * NEAR_WALL, 1000 * float(np.median(distances))),
               flush=True)
         self.assertGreater(points.shape[0], 100000)
