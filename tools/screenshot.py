@@ -19,6 +19,7 @@ when the whole run succeeded. `check` tells whether PNGs look like an RViz frame
 """
 import argparse
 import glob
+import math
 import os
 import re
 import signal
@@ -94,6 +95,25 @@ def frame_stats(rgb: np.ndarray) -> dict:
         'distinct_levels': int(len(np.unique(view.reshape(-1, 3), axis=0))),
         'mean_chroma': float(chroma.mean()) if chroma.size else 0.0,
     }
+
+
+def colour_share(rgb: np.ndarray, colour, hue_tolerance: float = 20.0) -> float:
+    """Return the share of the 3D view's pixels drawn in a marker's colour.
+
+    colour is (r, g, b[, a]) in 0..1, as in a Marker message. A pixel counts when it is
+    colourful (max - min channel > 40) and its hue is within hue_tolerance degrees of the
+    colour's: shading and blending with the background change the value, not the hue.
+    """
+    top, bottom, left, right = find_view(rgb)
+    view = rgb[top:bottom, left:right, :3].astype(float)
+    r, g, b = view[:, :, 0], view[:, :, 1], view[:, :, 2]
+    chroma = view.max(axis=2) - view.min(axis=2)
+    hue = np.degrees(np.arctan2(np.sqrt(3.0) * (g - b), 2 * r - g - b)) % 360.0
+    cr, cg, cb = (float(c) for c in colour[:3])
+    target = math.degrees(math.atan2(math.sqrt(3.0) * (cg - cb), 2 * cr - cg - cb)) % 360.0
+    distance = np.abs(hue - target) % 360.0
+    distance = np.minimum(distance, 360.0 - distance)
+    return float(np.mean((chroma > 40) & (distance <= hue_tolerance)))
 
 
 def map_frame_problems(rgb: np.ndarray) -> list:

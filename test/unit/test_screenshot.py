@@ -1,4 +1,5 @@
 """The screenshots are RViz frames with a map in them; the tool's own checks can fail."""
+import ast
 import os
 import sys
 
@@ -90,6 +91,41 @@ def test_marker_points_decodes_a_serialised_marker():
     assert points[:, 0] == pytest.approx([i * 0.5 for i in range(7)])
     assert points[:, 1] == pytest.approx([-i for i in range(7)])
     assert points[:, 2] == pytest.approx([0.25] * 7)
+
+
+def test_colour_share_counts_a_marker_colour_only():
+    frame = draw_map(rviz_like_frame(), np.random.default_rng(3))
+    green = screenshot.colour_share(frame, (0.0, 0.8, 0.3))
+    orange = screenshot.colour_share(frame, (1.0, 0.4, 0.0))
+    view = 890 * 720
+    assert orange == pytest.approx((4 * 750 + 250 * 4 - 16) / view, rel=0.02)
+    assert 0.01 < green < 0.06
+    assert screenshot.colour_share(frame, (1.0, 0.0, 1.0)) == 0.0
+    assert screenshot.colour_share(rviz_like_frame(), (0.0, 0.8, 0.3)) == 0.0
+
+
+def script_constant(script, name):
+    """Read a constant assigned at the top level of a script, without importing it."""
+    with open(os.path.join(TOP, 'scripts', script)) as f:
+        tree = ast.parse(f.read())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, 'id', None) == name
+                                                for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise AssertionError('%s has no %s' % (script, name))
+
+
+@pytest.mark.parametrize('name', ['map_fer.png', 'map_stage.png'])
+def test_committed_screenshots_show_the_map_points_and_the_trajectory(name):
+    rgb = screenshot.load_png(os.path.join(TOP, 'media', name))
+    points = screenshot.colour_share(
+        rgb, script_constant('laserscan_to_points.py', 'POINT_COLOR'))
+    trajectory = screenshot.colour_share(
+        rgb, script_constant('trajectory_visualization.py', 'LINE_COLOR_RGB'))
+    # The accumulated map: walls drawn in the points marker's colour over a good share of
+    # the view; the trajectory line in its own colour.
+    assert points > 0.002, 'map points cover %.3f%% of the view' % (100 * points)
+    assert trajectory > 0.002, 'the trajectory covers %.3f%% of the view' % (100 * trajectory)
 
 
 @pytest.mark.parametrize('name', ['map_fer.png', 'map_stage.png'])
