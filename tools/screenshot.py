@@ -85,6 +85,8 @@ def frame_stats(rgb: np.ndarray) -> dict:
     chroma = (high - low)[colourful].astype(float)
     hue = np.degrees(np.arctan2(np.sqrt(3.0) * (g - b), 2 * r - g - b)) % 360.0
     counts = np.bincount((hue // 30).astype(int) % 12, minlength=12)
+    wide = view.astype(np.int32)
+    packed = (wide[:, :, 0] << 16) | (wide[:, :, 1] << 8) | wide[:, :, 2]
     hues = [int(i * 30) for i in range(12) if counts[i] >= MIN_HUE_SHARE * pixels]
     return {
         'size': (rgb.shape[1], rgb.shape[0]),
@@ -92,7 +94,7 @@ def frame_stats(rgb: np.ndarray) -> dict:
         'view_share': pixels / float(rgb.shape[0] * rgb.shape[1]),
         'marker_share': float(colourful.sum()) / pixels,
         'hues': hues,
-        'distinct_levels': int(len(np.unique(view.reshape(-1, 3), axis=0))),
+        'distinct_levels': int(np.unique(packed).size),
         'mean_chroma': float(chroma.mean()) if chroma.size else 0.0,
     }
 
