@@ -323,6 +323,19 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         'Stage\'s world frame is `%s` (tf %s); set it as the fixed frame in RViz too.'
         % (stage_root, ' -> '.join('`%s`' % f for f in stage.chain(stage.scan_frame))),
         '',
+        'The simulator and the keyboard teleop, each in its own terminal (with the course\'s '
+        'stage_ros: `rosrun stage_ros stageros simple_rps.world` and '
+        '`rosrun teleop_twist_keyboard teleop_twist_keyboard.py`; this package brings '
+        'stand-ins with the same interface):',
+        '',
+        '```',
+        'rosrun %s stage_sim.py' % package,
+        'rosrun %s teleop_keyboard.py' % package,
+        '```',
+        '',
+        'or all of Tasks 2-4 on Stage at once, driven by the autopilot: '
+        '`roslaunch %s stage.launch rviz:=true`.' % package,
+        '',
         '## Task 3: Laser sensor visualization',
         '',
         '### b) The laser scan topic',
@@ -403,7 +416,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, stage_root, stage_robot),
         '%s scan:=%s _fixed_frame_id:=%s _accumulate_points:=true _accumulate_every_n:=1'
         % (points, stage_scan, stage_root),
-        'rosrun teleop_twist_keyboard teleop_twist_keyboard.py',
+        'rosrun %s teleop_keyboard.py' % package,
         'rosbag record -o stage_exploration /tf /%s' % stage_scan,
         '```',
         '',
