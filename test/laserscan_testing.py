@@ -70,7 +70,7 @@ def latched_header(topic, message_class):
 
 
 def write_bag(path, tf_messages, static_transforms, scans, scan_topic='/scan_front',
-              tf_class=TFMessage):
+              tf_class=TFMessage, record_offset=0.0):
     """Write a bag: /tf_static (latched) first, then /tf and scans at their stamps.
 
     Args:
@@ -80,7 +80,9 @@ def write_bag(path, tf_messages, static_transforms, scans, scan_topic='/scan_fro
         scans: list of LaserScan.
         scan_topic: the scan topic.
         tf_class: message class of /tf (tf/tfMessage for tf1-era bags).
+        record_offset: seconds added to the stamps to give the record times (the clock).
     """
+    offset = rospy.Duration.from_sec(record_offset)
     records = []
     for transforms in tf_messages:
         records.append((transforms[0].header.stamp, '/tf', tf_class(transforms=transforms)))
@@ -90,10 +92,10 @@ def write_bag(path, tf_messages, static_transforms, scans, scan_topic='/scan_fro
     with rosbag.Bag(path, 'w') as bag:
         if static_transforms:
             first = records[0][0] if records else rospy.Time(1)
-            bag.write('/tf_static', TFMessage(transforms=static_transforms), first,
+            bag.write('/tf_static', TFMessage(transforms=static_transforms), first + offset,
                       connection_header=latched_header('/tf_static', TFMessage))
         for stamp, topic, message in records:
-            bag.write(topic, message, stamp)
+            bag.write(topic, message, stamp + offset)
 
 
 def read_scans(path, topic='/scan_front'):
@@ -277,7 +279,7 @@ CHAIN_START = 1000.0  # s, stamps and record times of the scenario bag
 
 
 def chain_bag(path, duration=3.0, still=0.0, scan_frame='laser', tf_class=TFMessage,
-              seed=5):
+              seed=5, record_offset=0.0):
     """Write a bag of a robot in a tf chain map -> odom -> base_link -> laser; return scans.
 
     map -> odom drifts on /tf at 10 Hz, odom -> base_link moves on /tf at 50 Hz,
@@ -314,7 +316,8 @@ def chain_bag(path, duration=3.0, still=0.0, scan_frame='laser', tf_class=TFMess
         ranges[rng.integers(0, 23):: 23] = 31.0
         scans.append(make_scan(stamp, scan_frame, ranges))
         stamp += 0.025
-    write_bag(path, tf_messages, static, scans, tf_class=tf_class)
+    write_bag(path, tf_messages, static, scans, tf_class=tf_class,
+              record_offset=record_offset)
     return scans
 
 
