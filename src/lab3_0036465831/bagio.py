@@ -14,11 +14,12 @@ import rosbag
 from lab3_0036465831.errors import Lab3Error
 
 
-def open_bag(path: str) -> rosbag.Bag:
+def open_bag(path: str, skip_index: bool = False) -> rosbag.Bag:
     """Open a bag for reading, turning every way it can be unusable into a Lab3Error.
 
     Args:
         path: the bag file.
+        skip_index: do not load the per-message index (see ``open_bag_streaming``).
 
     Returns:
         The open bag (use it in a ``with`` block).
@@ -35,7 +36,7 @@ def open_bag(path: str) -> rosbag.Bag:
     if os.path.getsize(path) == 0:
         raise Lab3Error('%s is empty (0 bytes), not a bag file' % path)
     try:
-        return rosbag.Bag(path, 'r')
+        return rosbag.Bag(path, 'r', skip_index=skip_index)
     except rosbag.ROSBagUnindexedException as err:
         raise Lab3Error('%s is not indexed (was the recorder killed?); repair it with: '
                         'rosbag reindex %s' % (path, path)) from err
@@ -74,7 +75,10 @@ def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
         finally:
             bag.close()
         os.chmod(tmp_path, 0o644)
-        os.replace(tmp_path, path)
+        try:
+            os.replace(tmp_path, path)
+        except OSError as err:
+            raise Lab3Error('cannot write %s: %s' % (path, err.strerror)) from err
     except BaseException:
         with contextlib.suppress(OSError):
             os.remove(tmp_path)
@@ -125,23 +129,7 @@ def open_bag_streaming(path: str) -> rosbag.Bag:
     Raises:
         Lab3Error: missing, a directory, unreadable, empty, not a bag, or unindexed.
     """
-    if not os.path.exists(path):
-        raise Lab3Error('no such file: %s' % path)
-    if os.path.isdir(path):
-        raise Lab3Error('%s is a directory, not a bag file' % path)
-    if not os.access(path, os.R_OK):
-        raise Lab3Error('cannot read %s: permission denied' % path)
-    if os.path.getsize(path) == 0:
-        raise Lab3Error('%s is empty (0 bytes), not a bag file' % path)
-    try:
-        return rosbag.Bag(path, 'r', skip_index=True)
-    except rosbag.ROSBagUnindexedException as err:
-        raise Lab3Error('%s is not indexed (was the recorder killed?); repair it with: '
-                        'rosbag reindex %s' % (path, path)) from err
-    except rosbag.ROSBagFormatException as err:
-        raise Lab3Error('%s is not a readable bag file: %s' % (path, err)) from err
-    except (rosbag.ROSBagException, OSError, ValueError) as err:
-        raise Lab3Error('cannot open bag %s: %s' % (path, err)) from err
+    return open_bag(path, skip_index=True)
 
 
 def _canonical_topic(topic: str) -> str:

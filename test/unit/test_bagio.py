@@ -88,3 +88,12 @@ def test_atomic_writer_needs_an_existing_directory(tmp_path):
     with pytest.raises(Lab3Error, match='does not exist'):
         with atomic_bag_writer(str(tmp_path / 'missing' / 'out.bag')):
             pass
+
+
+def test_atomic_writer_reports_a_directory_in_the_way(tmp_path):
+    path = tmp_path / 'out.bag'
+    path.mkdir()
+    with pytest.raises(Lab3Error, match='cannot write'):
+        with atomic_bag_writer(str(path)) as bag:
+            bag.write('/chatter', String(data='x'))
+    assert sorted(os.listdir(str(tmp_path))) == ['out.bag']
