@@ -126,7 +126,8 @@ class LaserScanToPoints:
             self.previous_pose = pose
         x, y = self.projector.project(scan.ranges, scan.angle_min, scan.angle_increment,
                                       scan.range_min, scan.range_max)
-        # Task 4 d): from the laser frame into the fixed frame.
+        # Task 4 d): into the fixed frame: rotated by the yaw 2 * atan2(z, w) of the
+        # looked-up quaternion, then translated (planar.transform_points).
         x, y = transform_points(x, y, pose)
         if self.accumulate_points:
             self._accumulate(x, y)
