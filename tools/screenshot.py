@@ -22,6 +22,7 @@ import glob
 import math
 import os
 import re
+import shutil
 import signal
 import socket
 import struct
@@ -225,6 +226,7 @@ class Session:
     def __init__(self, visible=False, log_dir=None, quiet=False):
         self.visible = visible
         self.quiet = quiet
+        self.own_log_dir = log_dir is None
         self.log_dir = log_dir or tempfile.mkdtemp(prefix='lab3_screenshot.')
         os.makedirs(self.log_dir, exist_ok=True)
         self.procs = []
@@ -255,8 +257,12 @@ class Session:
             return False
         return True
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, exc, trace):
         self.stop_all()
+        if exc_type is None and self.own_log_dir:
+            shutil.rmtree(self.log_dir, ignore_errors=True)
+        elif exc_type is not None:
+            _say('the processes\' logs are in %s' % self.log_dir)
 
     def _start_display(self):
         for _ in range(5):
@@ -586,6 +592,9 @@ def main(argv=None):
     if args.what == 'check':
         return 1 if check(args.png) else 0
     runner = run_fer if args.what == 'fer' else run_stage
+    if args.what == 'fer' and not os.path.isfile(args.bag):
+        print('screenshot: no bag %s (make data builds it)' % args.bag, file=sys.stderr)
+        return 1
     started = time.time()
     # The capture goes to a new file first: a failed run leaves the old screenshot alone.
     args.new_out = os.path.join(os.path.dirname(os.path.abspath(args.out)),
