@@ -7,6 +7,7 @@ BufferCore plus tf2_geometry_msgs for the transform into the fixed frame.
 """
 import math
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -185,6 +186,7 @@ class NodeUnderTest:
         """Start ``scripts/<script> __name:=name args...``."""
         self.directory = tempfile.mkdtemp(prefix='laserscan_%s_' % name)
         self.name = '/' + name
+        self._final = None  # (stdout, stderr) once stopped
         self._stdout = open(os.path.join(self.directory, 'stdout.txt'), 'w+')
         self._stderr = open(os.path.join(self.directory, 'stderr.txt'), 'w+')
         self.process = subprocess.Popen(
@@ -194,11 +196,15 @@ class NodeUnderTest:
 
     def stdout_lines(self):
         """Return what the node printed so far, as lines."""
+        if self._final is not None:
+            return self._final[0].splitlines()
         with open(self._stdout.name) as stream:
             return stream.read().splitlines()
 
     def stderr_text(self):
         """Return what the node wrote on stderr so far."""
+        if self._final is not None:
+            return self._final[1]
         with open(self._stderr.name) as stream:
             return stream.read()
 
@@ -215,8 +221,11 @@ class NodeUnderTest:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
-        self._stdout.close()
-        self._stderr.close()
+        if self._final is None:
+            self._final = ('\n'.join(self.stdout_lines()), self.stderr_text())
+            self._stdout.close()
+            self._stderr.close()
+            shutil.rmtree(self.directory, ignore_errors=True)
 
 
 def wait_for(condition, timeout, what):
