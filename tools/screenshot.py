@@ -169,20 +169,20 @@ def marker_points(buff: bytes) -> np.ndarray:
 class _Monitor:
     """Watch /clock and the two markers from inside the tool (a rospy node)."""
 
-    def __init__(self, with_markers=True):
+    def __init__(self):
         import rospy
         from rosgraph_msgs.msg import Clock
-        self._rospy = rospy
         rospy.init_node('lab3_screenshot', anonymous=True, disable_signals=True)
         self.clock = None
         self.clock_wall = time.time()
         self.markers = {}
         self.marker_wall = {}
         self.subs = [rospy.Subscriber('/clock', Clock, self._on_clock, queue_size=1)]
-        if with_markers:
-            for topic in ('points', 'robot_positions'):
-                self.subs.append(rospy.Subscriber(topic, rospy.AnyMsg, self._on_marker,
-                                                  callback_args=topic, queue_size=1))
+        # Raw bytes: deserialising a map of 10^5 points in Python on every update would
+        # take more CPU than the nodes under test.
+        for topic in ('points', 'robot_positions'):
+            self.subs.append(rospy.Subscriber(topic, rospy.AnyMsg, self._on_marker,
+                                              callback_args=topic, queue_size=1))
 
     def _on_clock(self, msg):
         if self.clock is None or msg.clock != self.clock:
@@ -223,9 +223,9 @@ def _free_port(first=FIRST_PORT):
 class Session:
     """A private display and ROS master with the processes started in it."""
 
-    def __init__(self, visible=False, log_dir=None, quiet=False):
+    def __init__(self, visible=False, log_dir=None):
         self.visible = visible
-        self.quiet = quiet
+        self.rviz_config = None
         self.own_log_dir = log_dir is None
         self.log_dir = log_dir or tempfile.mkdtemp(prefix='lab3_screenshot.')
         os.makedirs(self.log_dir, exist_ok=True)
@@ -340,17 +340,23 @@ class Session:
             return ''
 
     def rviz_window(self):
-        """Return the X id of RViz's main window, or None while it is not mapped."""
+        """Return the X id of RViz's main window, or None while it is not mapped.
+
+        The whole tree is searched (a desktop's window manager puts its frames between the
+        root and the client windows); a window titled with our configuration's name, as
+        RViz titles it, wins over any other RViz a person may have open.
+        """
         try:
-            tree = self.run(['xwininfo', '-root', '-children'], timeout=10)
+            tree = self.run(['xwininfo', '-root', '-tree'], timeout=10)
         except (ScreenshotError, subprocess.TimeoutExpired):
             return None
         best = None
         for match in re.finditer(r'^\s*(0x[0-9a-f]+) "([^"]*RViz[^"]*)".*?(\d+)x(\d+)',
                                  tree, re.M):
             area = int(match.group(3)) * int(match.group(4))
-            if area > 100 * 100 and (best is None or area > best[1]):
-                best = (match.group(1), area)
+            ours = bool(self.rviz_config) and self.rviz_config in match.group(2)
+            if area > 100 * 100 and (best is None or (ours, area) > best[1]):
+                best = (match.group(1), (ours, area))
         return best[0] if best else None
 
     def capture(self, window, out):
@@ -374,6 +380,7 @@ def _package_name():
 
 
 def _start_rviz(session, config):
+    session.rviz_config = os.path.basename(config)
     rviz = session.start('rviz', ['rviz', '-d', config])
     session._wait(lambda: rviz.poll() is not None or session.rviz_window(), 90,
                   'the RViz window')
