@@ -35,6 +35,10 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pil</exec_depend>
 
+  <test_depend>laser_geometry</test_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>tf</test_depend>
+  <test_depend>tf2_geometry_msgs</test_depend>
+  <test_depend>tf2_sensor_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>
