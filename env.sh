@@ -8,8 +8,16 @@ if [ ! -f "$_lab3_ws/devel/setup.bash" ]; then
   return 1 2>/dev/null || exit 1
 fi
 export PATH="/usr/bin:/bin:$PATH"
-# shellcheck disable=SC1091
-source "$_lab3_ws/devel/setup.bash"
+# Sourced from a function with no arguments: a plain `source` would hand setup.bash the
+# caller's own arguments (tools/rosenv's command line), which it reads as its options.
+_lab3_source_setup() {
+  local setup_file="$1"
+  shift
+  # shellcheck disable=SC1090
+  source "$setup_file"
+}
+_lab3_source_setup "$_lab3_ws/devel/setup.bash"
+unset -f _lab3_source_setup
 export PATH="/usr/bin:/bin:$PATH"
 export LAB3_ROOT="$_lab3_top"
 export LAB3_WS="$_lab3_ws"
