@@ -240,15 +240,28 @@ class Session:
             raise ScreenshotError('--visible needs a desktop ($DISPLAY is not set)')
         if not self.visible:
             self.env['LIBGL_ALWAYS_SOFTWARE'] = '1'     # Xvfb has no GPU
-        port = _free_port()
-        self.env['ROS_MASTER_URI'] = 'http://localhost:%d' % port
-        os.environ['ROS_MASTER_URI'] = self.env['ROS_MASTER_URI']
-        self.start('roscore', ['roscore', '-p', str(port)])
-        self._wait(lambda: self._master_up(port), 20, 'the ROS master on port %d' % port)
+        self._start_master()
         # Both runs are on a sim clock (the bag's, the simulator's). RViz reads the
         # parameter once at start, so it must be set before RViz starts.
         self._wait(lambda: self._set_sim_time(), 20, 'the ROS master to answer')
         return self
+
+    def _start_master(self):
+        """Start roscore on the first free port from FIRST_PORT (retrying on a race)."""
+        first = FIRST_PORT
+        for _ in range(5):
+            port = _free_port(first)
+            self.env['ROS_MASTER_URI'] = 'http://localhost:%d' % port
+            os.environ['ROS_MASTER_URI'] = self.env['ROS_MASTER_URI']
+            core = self.start('roscore', ['roscore', '-p', str(port)])
+            self._wait(lambda: core.poll() is not None or self._master_up(port), 20,
+                       'the ROS master on port %d' % port)
+            time.sleep(1.0)     # roscore quits at once when another master took the port
+            if core.poll() is None:
+                return
+            self.stop(core)
+            first = port + 1
+        raise ScreenshotError('cannot start a ROS master (log: %s/roscore.log)' % self.log_dir)
 
     def _set_sim_time(self):
         try:

@@ -1,0 +1,45 @@
+"""The screenshot tool end to end: a short Stage run captured from the real RViz."""
+import glob
+import os
+import subprocess
+import sys
+
+TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+sys.path.insert(0, os.path.join(TOP, 'tools'))
+
+import screenshot  # noqa: E402
+
+
+def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
+    import rosbag
+    out = tmp_path / 'map_stage.png'
+    prefix = tmp_path / 'bags' / 'stage_exploration'
+    prefix.parent.mkdir()
+    old = tmp_path / 'bags' / 'stage_exploration_2000-01-01-00-00-00.bag'
+    old.write_bytes(b'an older recording')
+    done = subprocess.run(
+        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'stage', '--out', str(out),
+         '--duration', '12', '--speedup', '4', '--record', str(prefix)],
+        capture_output=True, text=True, timeout=240, stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert 'Wrote' in done.stdout and 'map points' in done.stdout
+    assert screenshot.map_frame_problems(screenshot.load_png(str(out))) == []
+    bags = glob.glob(str(prefix) + '_*.bag')
+    assert len(bags) == 1 and not old.exists(), 'the new recording replaces the old one'
+    with rosbag.Bag(bags[0]) as bag:
+        info = bag.get_type_and_topic_info()
+    assert set(info.topics) == {'/tf', '/base_scan'}
+    assert info.topics['/base_scan'].message_count > 50
+    assert not glob.glob(str(tmp_path / '.*.new.png'))
+
+
+def test_a_failed_run_leaves_the_old_screenshot_and_says_why(tmp_path):
+    out = tmp_path / 'map_fer.png'
+    out.write_bytes(b'the old screenshot')
+    done = subprocess.run(
+        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'fer', '--out', str(out),
+         '--bag', str(tmp_path / 'missing.bag')],
+        capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert done.returncode == 1
+    assert 'no bag' in done.stderr and 'Traceback' not in done.stderr
+    assert out.read_bytes() == b'the old screenshot'
