@@ -502,6 +502,38 @@ def _wait_for_run(session, monitor, launch, start_time, end_time, rate):
         raise ScreenshotError('no /clock ever came:\n%s' % session.log_tail(launch.lab3_name))
 
 
+def _share_on_stage_walls(world_path, points, tolerance=0.05):
+    """Return the share of Stage map points (odom) within tolerance of the world's walls."""
+    from lab3_0036465831.errors import Lab3Error
+    from lab3_0036465831.sim_core import OccupancyGrid
+    from lab3_0036465831.stage_world import load_world
+    if not len(points):
+        return None
+    try:
+        world = load_world(world_path)
+    except Lab3Error:
+        return None
+    grid = OccupancyGrid(world)
+    # Walls grown by the tolerance (a square of cells: a little more than a disc).
+    grow = int(math.ceil(tolerance / grid.resolution))
+    padded = np.pad(grid.laser, grow)
+    near = np.zeros_like(grid.laser)
+    rows, cols = grid.laser.shape
+    for dr in range(2 * grow + 1):
+        for dc in range(2 * grow + 1):
+            near |= padded[dr:dr + rows, dc:dc + cols]
+    # odom is the robot's start pose (Stage's odometry starts at zero there).
+    origin = world.robot.odom_origin
+    c, s = math.cos(origin.yaw), math.sin(origin.yaw)
+    x = origin.x + c * points[:, 0] - s * points[:, 1]
+    y = origin.y + s * points[:, 0] + c * points[:, 1]
+    row, col = grid.cell_of(x, y)
+    inside = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
+    hits = np.zeros(len(points), dtype=bool)
+    hits[inside] = near[row[inside], col[inside]]
+    return float(hits.mean())
+
+
 def _share_on_walls(bag_path, points, tolerance=0.05):
     """Return the share of map points within tolerance of the ground-truth walls, or None."""
     from lab3_0036465831.errors import Lab3Error
@@ -542,6 +574,12 @@ def run_stage(args, session):
             except subprocess.TimeoutExpired:
                 raise ScreenshotError('stage.launch did not end after the autopilot') from None
         stats = _finish(session, monitor, rviz, args.new_out, settle=2.0)
+        stats['on_walls'] = _share_on_stage_walls(
+            os.path.join(TOP, 'worlds', 'simple_rps.world'), monitor.points('points'))
+        if stats['on_walls'] is not None and stats['on_walls'] < MIN_ON_WALLS:
+            raise ScreenshotError('the map is smeared: only %.1f%% of its points lie within '
+                                  '5 cm of the walls; the capture is %s'
+                                  % (100 * stats['on_walls'], args.new_out))
     except BaseException:
         if prefix:
             session.stop(launch)
@@ -632,8 +670,9 @@ def main(argv=None):
     if stats.get('bag'):
         print('  recorded %s (/tf and /base_scan)' % os.path.relpath(stats['bag']))
     if stats.get('on_walls') is not None:
-        print('  %.1f%% of the map points lie within 5 cm of the ground-truth walls'
-              % (100 * stats['on_walls']))
+        print('  %.1f%% of the map points lie within 5 cm of the %s'
+              % (100 * stats['on_walls'], 'ground-truth walls' if args.what == 'fer'
+                 else 'world\'s walls'))
     return 0
 
 

@@ -139,3 +139,15 @@ def test_committed_screenshots_are_rviz_frames_with_a_map(name):
     assert 0.3 < stats['view_share'] < 0.95
     assert stats['distinct_levels'] > 50
     assert stats['marker_share'] >= screenshot.MIN_MARKER_SHARE
+
+
+def test_stage_map_accuracy_against_the_world_bitmap():
+    world = os.path.join(TOP, 'worlds', 'simple_rps.world')
+    ys = np.linspace(-3.0, 3.0, 50)
+    # The floor plan's boundary (size 10 x 8 m at the origin), seen from odom, whose
+    # origin is the robot's start pose (-3.5, -1.0).
+    on_boundary = np.stack([np.full(50, -4.99 + 3.5), ys + 1.0, np.zeros(50)], axis=1)
+    outside = on_boundary + [-3.0, 0.0, 0.0]
+    assert screenshot._share_on_stage_walls(world, on_boundary) == 1.0
+    assert screenshot._share_on_stage_walls(world, outside) == 0.0
+    assert screenshot._share_on_stage_walls(world, np.zeros((0, 3))) is None
