@@ -11,6 +11,9 @@ top="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$top"
 # shellcheck disable=SC1091
 source env.sh || exit 1
+# rostest's master and nodes find each other by host name; where it does not resolve
+# (a container, a chroot), use the loopback name.
+getent hosts "$(hostname)" >/dev/null 2>&1 || export ROS_HOSTNAME="${ROS_HOSTNAME:-localhost}"
 pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
 stages="${STAGES:-flake8 catkin_lint py38 unit rostest}"
 results="${LAB3_RESULTS:-$LAB3_WS/test_results}"
