@@ -3,7 +3,7 @@
 
 Usage: python3 tools/make_answers.py [--bag data/fer-bc-ground-floor.bag]
            [--jmbag 0036465831] [--stage-bag bags/stage_exploration_....bag]
-           [--output media/answers.md]
+           [--output media/answers.md] [--scan-topic TOPIC]
 
 The JMBAG defaults to the one in the package name (package.xml: lab3_<JMBAG>). The Stage
 answers come from the newest bags/stage_exploration*.bag when there is one, else from
@@ -21,13 +21,16 @@ TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 
 
 def make(bag_path: str, output: str, jmbag: str = None, stage_bag: str = None,
-         package_xml: str = os.path.join(TOP, 'package.xml')) -> str:
-    """Compute the answers and write them to ``output``; return the text."""
+         package_xml: str = os.path.join(TOP, 'package.xml'), scan_topic: str = None) -> str:
+    """Compute the answers and write them to ``output``; return the text.
+
+    ``scan_topic`` picks the LaserScan topic of a bag that has several.
+    """
     package = answers.package_name(package_xml)
     if jmbag is None:
         jmbag = answers.jmbag_from_package(package)
     j = answers.j_of(jmbag)
-    fer = answers.read_bag_facts(bag_path, j)
+    fer = answers.read_bag_facts(bag_path, j, scan_topic)
     # The sheet names the recording's folder, not its dated name: re-recording the same
     # Stage setup leaves the sheet as it is.
     source = '`%s`' % os.path.basename(stage_bag) if stage_bag else None
@@ -64,9 +67,11 @@ def main(argv=None) -> int:
                         help='a Stage recording (default: newest bags/stage_exploration*.bag)')
     parser.add_argument('--output', default=os.path.join(TOP, 'media', 'answers.md'),
                         help='the answer sheet to write')
+    parser.add_argument('--scan-topic', default=None,
+                        help="the bag's LaserScan topic (needed when it has several)")
     args = parser.parse_args(argv)
     try:
-        make(args.bag, args.output, args.jmbag, args.stage_bag)
+        make(args.bag, args.output, args.jmbag, args.stage_bag, scan_topic=args.scan_topic)
     except Lab3Error as err:
         print('make_answers.py: %s' % err, file=sys.stderr)
         return 1

@@ -43,6 +43,10 @@ class BagFacts(NamedTuple):
         beam_count: beams in the first scan.
         still_seconds: how long the robot frame stays put in the fixed frame at the start.
         duration: the bag's length in seconds.
+        constant_tf_transforms: (parent, child) -> the values of an edge on /tf that never
+            change (tf1-era robots and stageros publish fixed mounts there, not on
+            /tf_static).
+        scan_topic_count: how many LaserScan topics the bag has.
     """
 
     bag_name: str
@@ -56,6 +60,8 @@ class BagFacts(NamedTuple):
     beam_count: int
     still_seconds: float
     duration: float
+    constant_tf_transforms: Optional[Dict[Tuple[str, str], Transform]] = None
+    scan_topic_count: int = 1
 
     @property
     def frames(self) -> List[str]:
@@ -95,13 +101,52 @@ class BagFacts(NamedTuple):
                 raise Lab3Error('%s: the tf tree has a cycle through %s' % (self.bag_name, frame))
         return chain[::-1]
 
-    @property
-    def robot_frame(self) -> str:
-        """The robot base frame: the parent of the scan's frame."""
+    def fixed_edge(self, parent: str, child: str) -> Optional[Tuple[Transform, str]]:
+        """The values and topic of a fixed edge: on /tf_static, or constant on /tf; else None."""
+        if (parent, child) in self.static_transforms:
+            return self.static_transforms[(parent, child)], '/tf_static'
+        constant = self.constant_tf_transforms or {}
+        if (parent, child) in constant:
+            return constant[(parent, child)], '/tf'
+        return None
+
+    def _rigid_chain(self) -> List[str]:
+        """The frames rigidly attached to the laser, from the top one down to its parent.
+
+        The laser's parent always counts (the laser is mounted on the robot); above it, a
+        frame counts while its edge is fixed and its parent is not the root (the world).
+        """
         if self.scan_frame not in self.parents:
             raise Lab3Error('%s: the scan frame %s is not in the tf tree'
                             % (self.bag_name, self.scan_frame))
-        return self.parents[self.scan_frame]
+        chain = [self.parents[self.scan_frame]]
+        while (chain[0] in self.parents and self.parents[chain[0]] in self.parents
+               and self.parents[chain[0]] not in chain
+               and self.fixed_edge(self.parents[chain[0]], chain[0]) is not None):
+            chain.insert(0, self.parents[chain[0]])
+        return chain
+
+    @property
+    def moving_frame(self) -> str:
+        """The top of the laser's rigid chain: the child of the edge that moves the robot."""
+        return self._rigid_chain()[0]
+
+    @property
+    def robot_frame(self) -> str:
+        """The robot base frame, rigidly carrying the laser.
+
+        The laser's parent for a laser mounted on the base itself. In a longer rigid chain
+        (base_footprint -> base_link -> laser_mount -> laser), REP 105's ``base_link`` when
+        the chain has it, else the top of the chain.
+        """
+        chain = self._rigid_chain()
+        return 'base_link' if 'base_link' in chain else chain[0]
+
+    def mount_edges(self) -> List[Tuple[str, str]]:
+        """The (parent, child) edges from the robot frame down to the scan frame."""
+        chain = self._rigid_chain() + [self.scan_frame]
+        chain = chain[chain.index(self.robot_frame):]
+        return list(zip(chain[:-1], chain[1:]))
 
 
 def jmbag_from_package(name: str) -> str:
@@ -142,23 +187,49 @@ def _transform_values(transform) -> Transform:
                      (rotation.x, rotation.y, rotation.z, rotation.w))
 
 
-def analyse_bag(bag, bag_name: str, count: int) -> BagFacts:
+def _constant_transforms(poses: Dict[Tuple[str, str], List[tuple]]
+                         ) -> Dict[Tuple[str, str], Transform]:
+    """Return the edges whose transform has the same values in every message."""
+    return {edge: values[0][1] for edge, values in poses.items()
+            if all(value == values[0][1] for _, value in values)}
+
+
+def _scan_topics(topics: dict) -> List[str]:
+    return sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
+
+
+def _choose_scan_topic(bag_name: str, topics: dict, scan_topic: Optional[str]) -> str:
+    """Return the LaserScan topic: the one given, else the bag's only one."""
+    scan_topics = _scan_topics(topics)
+    if scan_topic is not None:
+        wanted = '/' + scan_topic.strip('/')
+        if wanted not in scan_topics:
+            raise Lab3Error('%s has no LaserScan topic %s; its LaserScan topics: %s'
+                            % (bag_name, wanted, ', '.join(scan_topics) or 'none'))
+        return wanted
+    if len(scan_topics) != 1:
+        raise Lab3Error('%s has %d LaserScan topics (%s); one expected (choose one with '
+                        '--scan-topic)'
+                        % (bag_name, len(scan_topics), ', '.join(scan_topics) or 'none'))
+    return scan_topics[0]
+
+
+def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
+                ) -> BagFacts:
     """Read the facts of an open ``rosbag.Bag``.
 
     Args:
         bag: the open bag.
         bag_name: its file name, for the commands and messages.
         count: how many scans' angle_min and angle_increment to read (j).
+        scan_topic: the LaserScan topic to answer about; None: the bag's only one.
 
     Raises:
-        Lab3Error: no LaserScan topic, more than one, no tf, or fewer than ``count`` scans.
+        Lab3Error: no LaserScan topic, more than one (and none chosen), no tf, or fewer
+            than ``count`` scans.
     """
     topics = bag.get_type_and_topic_info().topics
-    scan_topics = sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
-    if len(scan_topics) != 1:
-        raise Lab3Error('%s has %d LaserScan topics (%s); one expected'
-                        % (bag_name, len(scan_topics), ', '.join(scan_topics) or 'none'))
-    scan_topic = scan_topics[0]
+    scan_topic = _choose_scan_topic(bag_name, topics, scan_topic)
     if topics[scan_topic].message_count < count:
         raise Lab3Error('%s has only %d messages on %s, fewer than j = %d'
                         % (bag_name, topics[scan_topic].message_count, scan_topic, count))
@@ -185,7 +256,8 @@ def analyse_bag(bag, bag_name: str, count: int) -> BagFacts:
     beam_count = 0
     for _, scan, _ in bag.read_messages(topics=[scan_topic]):
         if scan_frame is None:
-            scan_frame = scan.header.frame_id
+            # tf1-era headers say '/laser' for the tree's 'laser'.
+            scan_frame = _strip(scan.header.frame_id)
             beam_count = len(scan.ranges)
         angle_mins.append(scan.angle_min)
         angle_increments.append(scan.angle_increment)
@@ -193,8 +265,10 @@ def analyse_bag(bag, bag_name: str, count: int) -> BagFacts:
             break
     facts = BagFacts(bag_name, parents, tuple(sorted(static_edges)), static_transforms,
                      scan_topic, scan_frame, tuple(angle_mins), tuple(angle_increments),
-                     beam_count, 0.0, bag.get_end_time() - bag.get_start_time())
-    robot_edge = (facts.parents.get(facts.robot_frame), facts.robot_frame)
+                     beam_count, 0.0, bag.get_end_time() - bag.get_start_time(),
+                     _constant_transforms(dynamic_poses), len(_scan_topics(topics)))
+    # The edge above the laser's rigid chain is the one that moves the robot.
+    robot_edge = (facts.parents.get(facts.moving_frame), facts.moving_frame)
     still = _still_seconds(dynamic_poses.get(robot_edge, []), bag.get_start_time())
     return facts._replace(still_seconds=still)
 
@@ -213,12 +287,12 @@ def _still_seconds(poses: Sequence[tuple], start: float) -> float:
     return poses[-1][0] - start
 
 
-def read_bag_facts(path: str, count: int) -> BagFacts:
+def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> BagFacts:
     """Open a bag file and read its facts (see :func:`analyse_bag`)."""
     from lab3_0036465831.bagio import open_bag
 
     with open_bag(path) as bag:
-        return analyse_bag(bag, os.path.basename(path), count)
+        return analyse_bag(bag, os.path.basename(path), count, scan_topic)
 
 
 def _number(value: float) -> str:
@@ -230,12 +304,51 @@ def _vector(values: Sequence[float]) -> str:
     return '(%s)' % ', '.join(_number(v) for v in values)
 
 
-def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform]:
-    """The fixed robot-to-laser transform (from /tf_static)."""
-    edge = (facts.robot_frame, facts.scan_frame)
-    if edge not in facts.static_transforms:
-        raise Lab3Error('%s: %s -> %s is not on /tf_static' % ((facts.bag_name,) + edge))
-    return edge[0], edge[1], facts.static_transforms[edge]
+def _compose(first: Transform, second: Transform) -> Transform:
+    """Return the transform ``first * second`` (second's frame expressed in first's parent)."""
+    ax, ay, az, aw = first.rotation
+    bx, by, bz, bw = second.rotation
+    rotation = (aw * bx + ax * bw + ay * bz - az * by,
+                aw * by - ax * bz + ay * bw + az * bx,
+                aw * bz + ax * by - ay * bx + az * bw,
+                aw * bw - ax * bx - ay * by - az * bz)
+    # Rotate second's translation by first's rotation: v + 2 w (q x v) + 2 q x (q x v).
+    vx, vy, vz = second.translation
+    cx, cy, cz = ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
+    ddx, ddy, ddz = ay * cz - az * cy, az * cx - ax * cz, ax * cy - ay * cx
+    tx, ty, tz = first.translation
+    translation = (tx + vx + 2 * (aw * cx + ddx), ty + vy + 2 * (aw * cy + ddy),
+                   tz + vz + 2 * (aw * cz + ddz))
+    return Transform(translation, rotation)
+
+
+def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform, str]:
+    """The fixed robot-to-laser transform and where it comes from.
+
+    Each edge from the robot frame to the laser must be on /tf_static or constant on /tf
+    (tf1-era robots and stageros publish fixed mounts on /tf); a chain of them is composed.
+
+    Returns:
+        (robot frame, laser frame, transform, the sheet's words for its source).
+    """
+    pieces = []
+    mount = None
+    for parent, child in facts.mount_edges():
+        fixed = facts.fixed_edge(parent, child)
+        if fixed is None:
+            raise Lab3Error('%s: %s -> %s is neither on /tf_static nor constant on /tf'
+                            % (facts.bag_name, parent, child))
+        values, topic = fixed
+        mount = values if mount is None else _compose(mount, values)
+        pieces.append((parent, child, topic))
+    if len(pieces) == 1:
+        source = 'published on `%s`' % pieces[0][2]
+        if pieces[0][2] == '/tf':
+            source += ' (the same values in every message)'
+    else:
+        source = 'the composition of the fixed transforms %s' % ', '.join(
+            '`%s -> %s` (on `%s`)' % piece for piece in pieces)
+    return facts.robot_frame, facts.scan_frame, mount, source
 
 
 def _yaw_degrees(rotation: Sequence[float]) -> float:
@@ -257,7 +370,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
     bag = fer.bag_name
     root = fer.root
     robot = fer.robot_frame
-    parent, laser, mount = _static_mount(fer)
+    parent, laser, mount, mount_source = _static_mount(fer)
     angle_min = fer.angle_mins[0]
     angle_increment = fer.angle_increments[0]
     constant = len(set(fer.angle_mins)) == 1 and len(set(fer.angle_increments)) == 1
@@ -301,8 +414,8 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         '',
         '### b) The fixed transform between the vehicle base frame and the laser frame',
         '',
-        '`%s -> %s`, published on `/tf_static`; `rosrun tf tf_echo %s %s` shows it:'
-        % (parent, laser, parent, laser),
+        '`%s -> %s`, %s; `rosrun tf tf_echo %s %s` shows it:'
+        % (parent, laser, mount_source, parent, laser),
         '',
         '- Translation (x, y, z) [m]: %s' % _vector(mount.translation),
         '- Rotation quaternion (x, y, z, w): %s (yaw %s degrees)'
@@ -342,7 +455,10 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         '',
         '`%s` (type `%s`), found with `rosbag info %s`, which lists every topic with its'
         % (fer.scan_topic, SCAN_TYPE, bag),
-        'message type; it is the only `%s` topic.' % SCAN_TYPE,
+        'message type; %s.' % ('it is the only `%s` topic' % SCAN_TYPE
+                               if fer.scan_topic_count == 1 else
+                               'it is the one asked for of its %d `%s` topics'
+                               % (fer.scan_topic_count, SCAN_TYPE)),
         '',
         '### c) j',
         '',
