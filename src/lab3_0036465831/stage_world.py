@@ -37,6 +37,11 @@ from lab3_0036465831.errors import Lab3Error
 _MODEL_TYPES = ('model', 'position', 'ranger', 'laser', 'camera', 'fiducial', 'blobfinder',
                 'gripper', 'actuator', 'blinkenlight', 'lightindicator', 'bumper')
 _NON_MODEL_ENTITIES = ('window', 'gui')
+# Entities nested in models that are not models: a ranger's 'sensor', and 'block', a
+# polygon of a model's body (Stage's pioneer.inc, sick.inc), which is simulated as the
+# model's box of its size. A world may define its own 'block' (stage_ros's willow worlds
+# do: ``define block model``); a definition wins.
+_PART_ENTITIES = ('sensor', 'block')
 _SILENT_KEYWORDS = frozenset((
     'name', 'color', 'color_rgba', 'gui_nose', 'gui_grid', 'gui_outline', 'gui_move',
     'gui_boundary', 'fiducial_return', 'fiducial_key', 'gripper_return', 'blob_return',
@@ -270,7 +275,8 @@ def _resolve(entity: _Entity, macros: Dict[str, _Macro]) -> _Resolved:
     chain = []
     kind = entity.kind
     seen = set()
-    while kind not in _MODEL_TYPES and kind != 'sensor':
+    while kind not in _MODEL_TYPES and (kind not in _PART_ENTITIES
+                                        or (kind == 'block' and kind in macros)):
         if kind not in macros:
             raise Lab3Error('%s:%d: unknown model type %r (neither a Stage type nor defined'
                             ' with define)' % (entity.path, entity.line, kind))
@@ -430,7 +436,9 @@ def _read_robot(resolved: _Resolved, macros: Dict[str, _Macro], reader: _Reader,
     laser = None
     for child in resolved.children:
         child_resolved = _resolve(child, macros)
-        if child_resolved.base_type in ('ranger', 'laser') and laser is None:
+        if child_resolved.base_type == 'block':
+            warn('block (a body is simulated as the box of its size)')
+        elif child_resolved.base_type in ('ranger', 'laser') and laser is None:
             laser = _read_laser(child_resolved, macros, reader, size[2])
         else:
             warn('a %s model on the robot (%s)' % (child_resolved.base_type,
@@ -464,8 +472,14 @@ def _read_laser(resolved: _Resolved, macros: Dict[str, _Macro], reader: _Reader,
         range_min, range_max = reader.numbers(source, 'range', (0.0, 5.0), 2)[:2]
         fov = reader.numbers(source, 'fov', (180.0,))[0]
         samples = reader.numbers(source, 'samples', (180.0,))[0]
+        # The sensor's own pose (sick.inc: [0 0 0.1 0]) is relative to its ranger's.
+        offset = reader.pose(source)
+        cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
+        pose = Pose2D(pose.x + offset.x * cos_yaw - offset.y * sin_yaw,
+                      pose.y + offset.x * sin_yaw + offset.y * cos_yaw, pose.yaw + offset.yaw)
+        z += reader.pose_z(source)
         reader.unused(resolved, ('pose', 'size'))
-        reader.unused(source, ('range', 'fov', 'samples'))
+        reader.unused(source, ('pose', 'range', 'fov', 'samples'))
     if not (0.0 <= range_min < range_max):
         raise Lab3Error('%s:%d: laser range must satisfy 0 <= min < max, got %g %g'
                         % (source.path, source.line, range_min, range_max))

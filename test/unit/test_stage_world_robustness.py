@@ -1,0 +1,81 @@
+"""The Stage world reader on worlds written like Stage's own examples (pioneer.inc, sick.inc)."""
+import math
+import os
+
+import pytest
+
+from lab3_0036465831.stage_world import load_world
+
+# As in Stage's worlds/pioneer.inc and worlds/sick.inc: bodies drawn with block( ... ),
+# the ranger's sensor with its own pose.
+SICK_INC = '''
+define sicksensor sensor
+(
+  range [ 0.0 8.0 ]
+  pose [ 0.05 0.1 0.1 90 ]  # relative to the ranger
+  fov 180
+  samples 180
+)
+define sickcommon ranger ( color "blue" size [ 0.156 0.155 0.19 ] )
+define sickbase sickcommon
+(
+  block( points 4 point[0] [0 1] point[1] [1 1] point[2] [1 0] point[3] [0 0] z [0 0.21] )
+)
+define sicklaser sickbase ( sicksensor() )
+'''
+PIONEER_INC = '''
+define pioneer_base position ( drive "diff" localization "gps" )
+define pioneer2dx pioneer_base
+(
+  size [0.44 0.38 0.22]
+  block( points 3 point[0] [0.5 0] point[1] [-0.5 0.5] point[2] [-0.5 -0.5] z [0 0.22] )
+)
+'''
+WORLD = '''
+include "pioneer.inc"
+include "sick.inc"
+define box model ( size [0.5 0.5 0.5] block( points 4 point[0] [0 0] point[1] [0 1]
+                                               point[2] [1 1] point[3] [1 0] z [0 1] ) )
+box( pose [ -5 -6 0 0 ] )
+pioneer2dx
+(
+  pose [ -7 -7 0 45 ]
+  sicklaser( pose [ 0.2 0 0 90 ] )
+)
+'''
+
+
+def _write(folder, name, text):
+    path = os.path.join(str(folder), name)
+    with open(path, 'w') as stream:
+        stream.write(text)
+    return path
+
+
+def test_blocks_and_a_sensor_pose_like_stage_examples(tmp_path):
+    _write(tmp_path, 'sick.inc', SICK_INC)
+    _write(tmp_path, 'pioneer.inc', PIONEER_INC)
+    world = load_world(_write(tmp_path, 'simple.world', WORLD))
+    laser = world.robot.laser
+    assert (laser.range_min, laser.range_max, laser.samples) == (0.0, 8.0, 180)
+    assert laser.fov == pytest.approx(math.pi)
+    # Ranger at (0.2, 0) facing +90 degrees; the sensor 0.05 ahead, 0.1 left of it, at +90.
+    assert laser.pose.x == pytest.approx(0.2 - 0.1)
+    assert laser.pose.y == pytest.approx(0.05)
+    assert laser.pose.yaw == pytest.approx(math.pi)
+    assert laser.z == pytest.approx(0.22 + 0.1)
+    assert [obstacle.size for obstacle in world.obstacles] == [(0.5, 0.5)]
+    assert not any("'pose'" in warning for warning in world.warnings)
+    assert any('block' in warning for warning in world.warnings)
+
+
+def test_a_world_defining_its_own_block_keeps_it(tmp_path):
+    # stage_ros's willow-erratic.world: 'define block model ( ... )', then block( ... ).
+    _write(tmp_path, 'sick.inc', SICK_INC)
+    text = ('include "sick.inc"\ndefine block model ( size [0.5 0.5 0.5] )\n'
+            'block( pose [ 3 4 0 0 ] )\n'
+            'position( size [0.4 0.4 0.2] block( points 3 point[0] [0 0] point[1] [1 0] '
+            'point[2] [0 1] z [0 1] ) sicklaser() )\n')
+    world = load_world(_write(tmp_path, 'own_block.world', text))
+    assert [(o.pose.x, o.pose.y, o.size) for o in world.obstacles] == [(3.0, 4.0, (0.5, 0.5))]
+    assert world.robot.laser.samples == 180
