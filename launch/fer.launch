@@ -8,6 +8,7 @@
        laser. -->
   <arg name="bag" default="$(find lab3_0036465831)/data/fer-bc-ground-floor.bag"
        doc="bag to play with --clock"/>
+  <arg name="scan_topic" default="/scan_front" doc="the bag's LaserScan topic, remapped onto the nodes' scan (Task 3 g))"/>
   <arg name="rate" default="1.0" doc="playback speed factor (rosbag play --rate)"/>
   <arg name="start" default="25" doc="seconds of the bag to skip (the robot stands still for the first 25 s)"/>
   <arg name="loop" default="false" doc="replay the bag forever (rosbag play --loop); the nodes clear their markers on each restart"/>
@@ -40,14 +41,14 @@
     <param name="robot_frame_id" value="$(arg robot_frame_id)"/>
   </node>
 
-  <!-- Task 3 g): the node subscribes to scan; the bag's scans are on /scan_front. -->
+  <!-- Task 3 g): the node subscribes to scan; the FER bag's scans are on /scan_front. -->
   <node if="$(arg task3)" pkg="lab3_0036465831" type="laserscan_to_points_task3.py"
         name="laserscan_to_points" output="screen">
-    <remap from="scan" to="/scan_front"/>
+    <remap from="scan" to="$(arg scan_topic)"/>
   </node>
   <node unless="$(arg task3)" pkg="lab3_0036465831" type="laserscan_to_points.py"
         name="laserscan_to_points" output="screen">
-    <remap from="scan" to="/scan_front"/>
+    <remap from="scan" to="$(arg scan_topic)"/>
     <param name="fixed_frame_id" value="$(arg fixed_frame_id)"/>
     <param name="accumulate_points" value="$(arg accumulate_points)"/>
     <param name="accumulate_every_n" value="$(arg accumulate_every_n)"/>
