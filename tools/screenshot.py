@@ -232,6 +232,13 @@ class Session:
         self.procs = []
         self.env = dict(os.environ)
         self.env['PATH'] = '/usr/bin:/bin:' + self.env.get('PATH', '')
+        # ROS nodes find each other by host name; where it does not resolve (a container,
+        # a chroot), use the loopback name.
+        if not self.env.get('ROS_HOSTNAME') and not self.env.get('ROS_IP'):
+            try:
+                socket.gethostbyname(socket.gethostname())
+            except OSError:
+                self.env['ROS_HOSTNAME'] = os.environ['ROS_HOSTNAME'] = 'localhost'
 
     def __enter__(self):
         if not self.visible:
