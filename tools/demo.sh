@@ -81,9 +81,9 @@ echo "==> Done in $((SECONDS - demo_start)) s. Produced:"
 show() { [ -e "$1" ] && printf '    %-58s %6s  %s\n' "$1" "$(du -h "$1" | cut -f1)" "$2"; }
 for f in "${processed[@]}"; do show "$f" "Task 1 output of this run (data/, not committed)"; done
 for f in bags/chase_*_processed.bag; do show "$f" "Task 1 processed bags (committed)"; done
-show media/map_fer.png "Task 4 h) RViz screenshot, FER bag"
-show media/map_stage.png "Task 4 h) RViz screenshot, Stage"
-for f in bags/stage_exploration_*.bag; do show "$f" "Task 4 h) Stage recording (/tf, /base_scan)"; done
+show media/map_fer.png "Task 4 h) RViz screenshot of this run, FER bag"
+show media/map_stage.png "Task 4 h) RViz screenshot of this run, Stage"
+for f in bags/stage_exploration_*.bag; do show "$f" "Task 4 h) Stage recording of this run (/tf, /base_scan; replaces the old one)"; done
 show media/answers.md "the written answers"
 show "$pkg.zip" "the submission (make check-submission checks it)"
 echo "    RViz configurations: rviz/lab3.rviz, rviz/lab3_stage.rviz;" \
