@@ -36,7 +36,7 @@ if [ -z "${MAKELEVEL:-}" ]; then
   make --no-print-directory setup data
 fi
 for f in data/*.bag; do
-  [ -f "$f" ] && printf '    %-58s %6s\n' "$f" "$(du -h "$f" | cut -f1)"
+  if [ -f "$f" ]; then printf '    %-58s %6s\n' "$f" "$(du -h "$f" | cut -f1)"; fi
 done
 step_done
 
@@ -78,7 +78,9 @@ step_done
 trap - ERR
 echo
 echo "==> Done in $((SECONDS - demo_start)) s. Produced:"
-show() { [ -e "$1" ] && printf '    %-58s %6s  %s\n' "$1" "$(du -h "$1" | cut -f1)" "$2"; }
+show() {
+  if [ -e "$1" ]; then printf '    %-58s %6s  %s\n' "$1" "$(du -h "$1" | cut -f1)" "$2"; fi
+}
 for f in "${processed[@]}"; do show "$f" "Task 1 output of this run (data/, not committed)"; done
 for f in bags/chase_*_processed.bag; do show "$f" "Task 1 processed bags (committed)"; done
 show media/map_fer.png "Task 4 h) RViz screenshot of this run, FER bag"
