@@ -65,7 +65,15 @@ class BagFacts(NamedTuple):
 
     @property
     def frames(self) -> List[str]:
-        """Every frame of the tree, root first, then by depth and name."""
+        """Every frame of the laser's tree, root first, then by depth and name."""
+        return [name for name in self._all_frames() if self.chain(name)[0] == self.root]
+
+    @property
+    def other_frames(self) -> List[str]:
+        """Frames of other trees, unconnected to the laser's (a real robot's extras)."""
+        return [name for name in self._all_frames() if self.chain(name)[0] != self.root]
+
+    def _all_frames(self) -> List[str]:
         names = set(self.parents) | set(self.parents.values())
         return sorted(names, key=lambda name: (len(self.chain(name)), name))
 
@@ -76,17 +84,20 @@ class BagFacts(NamedTuple):
 
     @property
     def root(self) -> str:
-        """The world frame: the one root of the tree."""
+        """The world frame: the root of the tree, the laser's tree when there are several."""
         roots = self.roots
-        if len(roots) != 1:
-            raise Lab3Error('%s: the tf tree has %d roots (%s), not one'
-                            % (self.bag_name, len(roots), ', '.join(roots)))
-        return roots[0]
+        if len(roots) == 1:
+            return roots[0]
+        if self.scan_frame in self.parents:
+            return self.chain(self.scan_frame)[0]
+        raise Lab3Error('%s: the tf tree has %d roots (%s), and the scan frame %s is in none'
+                        % (self.bag_name, len(roots), ', '.join(roots), self.scan_frame))
 
     @property
     def leaves(self) -> List[str]:
-        """Frames without children."""
-        return sorted(set(self.parents) - set(self.parents.values()))
+        """Frames of the laser's tree without children."""
+        tree = set(self.frames)
+        return sorted((set(self.parents) - set(self.parents.values())) & tree)
 
     def children(self, frame: str) -> List[str]:
         """The frames whose parent is ``frame``."""
@@ -411,6 +422,10 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         '- Its child frame: %s' % ', '.join('`%s`' % f for f in fer.children(root)),
         '- Leaf frame (no children): %s' % ', '.join('`%s`' % f for f in fer.leaves),
         '- The tree: %s' % ' -> '.join('`%s`' % f for f in fer.chain(laser)),
+    ] + ([
+        '- Unconnected to it (other trees in the bag): %s'
+        % ', '.join('`%s`' % f for f in fer.other_frames),
+    ] if fer.other_frames else []) + [
         '',
         '### b) The fixed transform between the vehicle base frame and the laser frame',
         '',

@@ -202,3 +202,26 @@ def test_compose_matches_tf2(seed):
                 expected.rotation.w)
     sign = 1.0 if np.dot(composed.rotation, rotation) > 0 else -1.0
     assert [sign * v for v in composed.rotation] == pytest.approx(rotation, abs=1e-12)
+
+
+def test_unconnected_trees_beside_the_lasers(tmp_path):
+    """A real robot's bag with frames outside the laser's tree (here a camera rig)."""
+    path = str(tmp_path / 'extras.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        stamp = rospy.Time.from_sec(START)
+        bag.write('/tf_static', TFMessage([_transform(START, 'base_link', 'laser', *MOUNT),
+                                           _transform(START, 'rig', 'camera', *LASER)]), stamp)
+        for tick in range(140):
+            stamp = START + 0.1 * tick
+            bag.write('/tf', TFMessage([
+                _transform(stamp, 'map', 'base_link', (0.01 * tick, 0, 0), (0, 0, 0, 1)),
+                _transform(stamp, 'camera', 'camera_optical', (0, 0, 0), (0, 0, 0, 1))]),
+                rospy.Time.from_sec(stamp))
+            bag.write('/scan', _scan(stamp, 'laser'), rospy.Time.from_sec(stamp))
+    text = _make_answers().make(path, str(tmp_path / 'answers.md'), jmbag='0036465831')
+    assert '- Frames in the tree: `map`, `base_link`, `laser`\n' in text
+    assert '- Root (world) frame: `map`\n' in text
+    assert '- Leaf frame (no children): `laser`\n' in text
+    assert ('- Unconnected to it (other trees in the bag): `rig`, `camera`, `camera_optical`\n'
+            in text)
+    assert '_fixed_frame_id:=map _robot_frame_id:=base_link\n' in text
