@@ -19,7 +19,7 @@ from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.sim_core import StageSimulation
-from lab3_0036465831.stage_world import load_world
+from lab3_0036465831.stage_world import load_world, world_argument
 from lab3_0036465831.wall_timer import WallTimer
 
 PACKAGE = 'lab3_0036465831'
@@ -40,6 +40,9 @@ class StageSim:
     speedup`` wall seconds. rospy.Timer cannot drive it: this node sets ``/use_sim_time``
     and publishes ``/clock`` itself, so a sim-time timer would wait on a clock that only it
     advances.
+
+    Command line: ``stage_sim.py [-g] [-c] [-u] [WORLD_FILE]``, as stageros (the options
+    are accepted and ignored); a world file given there wins over ~world.
 
     ROS parameters:
         ~world (str, default: the package's worlds/simple_rps.world): the Stage world file.
@@ -69,7 +72,13 @@ class StageSim:
     def __init__(self):
         default_world = os.path.join(rospkg.RosPack().get_path(PACKAGE), 'worlds',
                                      'simple_rps.world')
-        world_path = rospy.get_param('~world', default_world)
+        try:
+            # As stageros: `stage_sim.py [-g] WORLD_FILE`; else the ~world parameter.
+            world_path = world_argument(rospy.myargv()[1:])
+        except Lab3Error as err:
+            raise SystemExit('stage_sim: %s' % err) from None
+        if world_path is None:
+            world_path = rospy.get_param('~world', default_world)
         self.speedup = float(rospy.get_param('~speedup', 1.0))
         if not self.speedup > 0.0:
             raise SystemExit('stage_sim: ~speedup must be positive, got %r' % self.speedup)

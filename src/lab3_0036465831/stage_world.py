@@ -543,3 +543,33 @@ def load_bitmap(path: str) -> np.ndarray:
     if rows.size == 0:
         raise Lab3Error('bitmap %s has no dark (solid) pixel' % path)
     return solid[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1].copy()
+
+
+# stageros's options (-g no window, -c camera, -u one thread per robot): they change
+# nothing this simulation does, so they are accepted and ignored.
+_STAGEROS_FLAGS = ('-g', '-c', '-u')
+
+
+def world_argument(argv: List[str]) -> Optional[str]:
+    """Return the world file of a stageros-style command line, or None when it names none.
+
+    ``stageros [-g] [-c] [-u] WORLD`` takes the world file as its argument; the stand-in
+    accepts the same words (after rospy.myargv has removed the ROS remappings).
+
+    Args:
+        argv: the arguments after the program name.
+
+    Raises:
+        Lab3Error: an unknown option or more than one file.
+    """
+    files = []
+    for word in argv:
+        if word in _STAGEROS_FLAGS:
+            continue
+        if word.startswith('-'):
+            raise Lab3Error('unknown option %s (usage: stage_sim.py [-g] [-c] [-u] '
+                            '[WORLD_FILE])' % word)
+        files.append(word)
+    if len(files) > 1:
+        raise Lab3Error('one world file expected, got %d: %s' % (len(files), ' '.join(files)))
+    return files[0] if files else None

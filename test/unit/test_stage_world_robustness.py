@@ -4,7 +4,8 @@ import os
 
 import pytest
 
-from lab3_0036465831.stage_world import load_world
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.stage_world import load_world, world_argument
 
 # As in Stage's worlds/pioneer.inc and worlds/sick.inc: bodies drawn with block( ... ),
 # the ranger's sensor with its own pose.
@@ -79,3 +80,19 @@ def test_a_world_defining_its_own_block_keeps_it(tmp_path):
     world = load_world(_write(tmp_path, 'own_block.world', text))
     assert [(o.pose.x, o.pose.y, o.size) for o in world.obstacles] == [(3.0, 4.0, (0.5, 0.5))]
     assert world.robot.laser.samples == 180
+
+
+@pytest.mark.parametrize('argv, expected', [
+    ([], None), (['my.world'], 'my.world'), (['-g', 'my.world'], 'my.world'),
+    (['-g', '-u', '-c'], None),
+])
+def test_world_argument_like_stageros(argv, expected):
+    assert world_argument(argv) == expected
+
+
+@pytest.mark.parametrize('argv, match', [
+    (['--gui', 'a.world'], 'unknown option --gui'), (['a.world', 'b.world'], 'one world file'),
+])
+def test_world_argument_errors(argv, match):
+    with pytest.raises(Lab3Error, match=match):
+        world_argument(argv)
