@@ -1,7 +1,7 @@
 """Frame id helpers shared by the nodes (pure Python, no rospy)."""
 
 
-def normalize_frame_id(frame_id: str) -> str:
+def normalize_frame_id(frame_id) -> str:
     """Return a frame id in the form tf2 accepts in lookups: without leading slashes.
 
     tf1-era bags and habits write ids such as ``/map``. tf2 strips the slash from the
@@ -9,9 +9,10 @@ def normalize_frame_id(frame_id: str) -> str:
     ``InvalidArgumentException``; stripping it here makes both spellings name one frame.
 
     Args:
-        frame_id: a frame id as found in a parameter or a message header.
+        frame_id: a frame id as found in a parameter or a message header; a parameter
+            such as ``_robot_frame_id:=2`` arrives as a number, which names frame '2'.
 
     Returns:
         The id without its leading '/' characters (other characters untouched).
     """
-    return frame_id.lstrip('/')
+    return str(frame_id).lstrip('/')

@@ -14,6 +14,7 @@ from lab3_0036465831.frames import normalize_frame_id
     ('/robot/base_link', 'robot/base_link'),
     ('robot/base_link', 'robot/base_link'),
     ('', ''),
+    (2, '2'),  # rosparam reads _robot_frame_id:=2 as a number
 ])
 def test_normalize_frame_id(frame_id, expected):
     assert normalize_frame_id(frame_id) == expected
