@@ -163,7 +163,7 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
             reading.
         angle_min: angle of the first beam, radians.
         angle_increment: beam spacing, radians; None for :func:`default_angle_increment`.
-        topic: the LaserScan topic.
+        topic: the LaserScan topic (a leading '/' is added when missing).
 
     Returns:
         A summary: scans, messages, max_range, no_return (readings written as 0.0), start
@@ -173,6 +173,10 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
 
+    # As a recorder names it: a topic given as 'base_scan' is played as /base_scan.
+    topic = '/' + topic.strip('/')
+    if topic in (fer_bag.TF_TOPIC, fer_bag.TF_STATIC_TOPIC, '/'):
+        raise Lab3Error('%s cannot be the LaserScan topic' % topic)
     beam_count = log.ranges.shape[1]
     if angle_increment is None:
         angle_increment = default_angle_increment(beam_count)
