@@ -43,11 +43,22 @@ def generate(output: str, seed: int) -> dict:
             'write_s': written - simulated}
 
 
+def _seed(text: str) -> int:
+    """Parse a random seed: numpy's generators take non-negative integers only."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError('not an integer: %r' % text) from None
+    if value < 0:
+        raise argparse.ArgumentTypeError('must be 0 or more, got %d' % value)
+    return value
+
+
 def main(argv=None) -> int:
     """Parse the command line, generate, report on stderr."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--output', default=DEFAULT_OUTPUT, help='bag to write')
-    parser.add_argument('--seed', type=int, default=3, help='random seed (noise, jitter)')
+    parser.add_argument('--seed', type=_seed, default=3, help='random seed (noise, jitter)')
     args = parser.parse_args(argv)
     try:
         summary = generate(args.output, args.seed)
