@@ -213,11 +213,13 @@ def _choose_scan_topic(bag_name: str, topics: dict, scan_topic: Optional[str]) -
     """Return the LaserScan topic: the one given, else the bag's only one."""
     scan_topics = _scan_topics(topics)
     if scan_topic is not None:
+        # Either spelling names a topic: 'scan_rear' is /scan_rear, as the bag may have it.
         wanted = '/' + scan_topic.strip('/')
-        if wanted not in scan_topics:
+        matches = [name for name in scan_topics if '/' + name.strip('/') == wanted]
+        if not matches:
             raise Lab3Error('%s has no LaserScan topic %s; its LaserScan topics: %s'
                             % (bag_name, wanted, ', '.join(scan_topics) or 'none'))
-        return wanted
+        return matches[0]
     if len(scan_topics) != 1:
         raise Lab3Error('%s has %d LaserScan topics (%s); one expected (choose one with '
                         '--scan-topic)'

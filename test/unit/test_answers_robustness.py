@@ -225,3 +225,22 @@ def test_unconnected_trees_beside_the_lasers(tmp_path):
     assert ('- Unconnected to it (other trees in the bag): `rig`, `camera`, `camera_optical`\n'
             in text)
     assert '_fixed_frame_id:=map _robot_frame_id:=base_link\n' in text
+
+
+def test_scan_topic_named_either_way(tmp_path):
+    """A bag whose topic lacks the leading slash (written by a script, not a recorder)."""
+    path = str(tmp_path / 'noslash.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        stamp = rospy.Time.from_sec(START)
+        bag.write('/tf_static', TFMessage([_transform(START, 'base_link', 'laser', *MOUNT)]),
+                  stamp)
+        for tick in range(140):
+            stamp = rospy.Time.from_sec(START + 0.1 * tick)
+            bag.write('/tf', TFMessage([_transform(START + 0.1 * tick, 'map', 'base_link',
+                                                   (0.01 * tick, 0, 0), (0, 0, 0, 1))]), stamp)
+            bag.write('front_scan', _scan(START + 0.1 * tick, 'laser'), stamp)
+            bag.write('/rear_scan', _scan(START + 0.1 * tick, 'laser'), stamp)
+    for given in ('front_scan', '/front_scan'):
+        facts = answers.read_bag_facts(path, 131, given)
+        assert facts.scan_topic == 'front_scan'
+    assert answers.read_bag_facts(path, 131, 'rear_scan').scan_topic == '/rear_scan'
