@@ -62,8 +62,9 @@ class LaserScanToPoints:
     def __init__(self):
         """Read and print the parameters, set up tf2 and the marker, then subscribe."""
         # Task 4 a), g)
-        self.fixed_frame_id = normalize_frame_id(
-            str(rospy.get_param('~fixed_frame_id', 'map')))
+        self.fixed_frame_id = rospy.get_param('~fixed_frame_id', 'map')
+        # tf2 rejects ids with a leading '/' in lookups, though tf1-era bags use them.
+        self.lookup_fixed_frame = normalize_frame_id(self.fixed_frame_id)
         self.accumulate_points = _as_bool(rospy.get_param('~accumulate_points', False))
         self.accumulate_every_n = _number_param('~accumulate_every_n', 50, int)
         if self.accumulate_every_n < 1:
@@ -82,7 +83,7 @@ class LaserScanToPoints:
         self.projector = ScanProjector()
         # Task 4 e): persistent; its stamp starts at 0, earlier than any scan.
         self.points_marker = make_points_marker(POINT_SCALE, POINT_COLOR)
-        self.points_marker.header.frame_id = self.fixed_frame_id
+        self.points_marker.header.frame_id = self.lookup_fixed_frame
         self.scans_since_start = 0
         self.previous_pose = None
         self.max_points_warned = False
@@ -110,7 +111,7 @@ class LaserScanToPoints:
         # Task 4 c): the laser's pose in the fixed frame at the scan's own stamp.
         try:
             laser_pose = self.tf_buffer.lookup_transform(
-                self.fixed_frame_id, normalize_frame_id(scan.header.frame_id),
+                self.lookup_fixed_frame, normalize_frame_id(scan.header.frame_id),
                 scan.header.stamp, LOOKUP_TIMEOUT)
         except tf2_ros.TransformException as err:
             print('Tf exception: %s' % err, flush=True)

@@ -83,7 +83,7 @@ class TestAccumulation(unittest.TestCase):
                                        err_msg='scan %d' % index)
 
     def test_startup_lines(self):
-        self.assertEqual(self.first_stdout, lt.startup_lines('map', True, EVERY_N))
+        self.assertEqual(self.first_stdout, lt.startup_lines('/map', True, EVERY_N))
 
     def test_every_nth_scan_is_accumulated(self):
         self.assert_map_grows_by_one_scan(self.first_play, self.expected)
