@@ -7,6 +7,7 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.bagio import atomic_bag_writer, open_bag
+from lab3_0036465831.fer_bag import planar_transform
 
 TF_STATIC_CONNECTION_HEADER = {
     'topic': '/tf_static',
@@ -20,16 +21,7 @@ TF_STATIC_CONNECTION_HEADER = {
 
 def make_transform(stamp, parent, child, x, y, yaw, z=0.0):
     """Return a planar TransformStamped: translation (x, y, z), rotation yaw about z."""
-    transform = TransformStamped()
-    transform.header.stamp = stamp
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    transform.transform.rotation.z = math.sin(yaw / 2.0)
-    transform.transform.rotation.w = math.cos(yaw / 2.0)
-    return transform
+    return planar_transform(stamp, parent, child, x, y, z, yaw)
 
 
 def write_tf_bag(path, tf_messages, static_transforms=(), static_time=None):

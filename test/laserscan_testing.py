@@ -27,23 +27,16 @@ from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
+from lab3_0036465831.fer_bag import planar_transform
+
 PACKAGE = 'lab3_0036465831'
 
 
 # ---------------------------------------------------------------- bags written by tests
 
 def make_transform(stamp, parent, child, x, y, z, yaw):
-    """Return a TransformStamped of a yaw-only pose."""
-    transform = TransformStamped()
-    transform.header.stamp = rospy.Time.from_sec(stamp)
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    transform.transform.rotation.z = math.sin(yaw / 2.0)
-    transform.transform.rotation.w = math.cos(yaw / 2.0)
-    return transform
+    """Return a TransformStamped of a yaw-only pose (stamp in seconds)."""
+    return planar_transform(rospy.Time.from_sec(stamp), parent, child, x, y, z, yaw)
 
 
 def make_scan(stamp, frame_id, ranges, angle_min=-3 * math.pi / 4,

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import rosbag
 import rospy
-from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831 import answers
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.fer_bag import planar_transform
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 
@@ -25,16 +25,7 @@ def _tool(name):
 
 
 def _transform(stamp, parent, child, x, y, z, yaw):
-    transform = TransformStamped()
-    transform.header.stamp = stamp
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    transform.transform.rotation.z = math.sin(yaw / 2)
-    transform.transform.rotation.w = math.cos(yaw / 2)
-    return transform
+    return planar_transform(stamp, parent, child, x, y, z, yaw)
 
 
 def _scan(stamp, frame, angle_min, increment, beams=50):
