@@ -4,7 +4,7 @@
 RVIZ ?= 0
 SCREENSHOT_OPTS := $(if $(filter 1 true yes,$(RVIZ)),--visible,)
 SHOT_FER_RATE ?= 3
-SHOT_STAGE_DURATION ?= 120
+SHOT_STAGE_DURATION ?= 75
 SHOT_STAGE_SPEEDUP ?= 4
 
 demo: setup data ## the whole assignment on the built-in data, step by step, and a summary (RVIZ=1: with RViz windows)

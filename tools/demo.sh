@@ -14,7 +14,7 @@ case "${RVIZ:-0}" in
   *) rviz_note="RViz off-screen (Xvfb, software GL)" ;;
 esac
 FER_RATE="${FER_RATE:-3}"
-STAGE_DURATION="${STAGE_DURATION:-120}"
+STAGE_DURATION="${STAGE_DURATION:-75}"
 STAGE_SPEEDUP="${STAGE_SPEEDUP:-4}"
 total=6
 n=0

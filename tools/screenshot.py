@@ -645,8 +645,9 @@ def main(argv=None):
             one.add_argument('--rate', type=float, default=3.0,
                              help='rosbag play rate (default 3)')
         else:
-            one.add_argument('--duration', type=float, default=120.0,
-                             help='sim seconds of exploration (default 120)')
+            # 75 s covers the world and keeps the recording under 4 MB (about 50 kB/s).
+            one.add_argument('--duration', type=float, default=75.0,
+                             help='sim seconds of exploration (default 75)')
             one.add_argument('--speedup', type=float, default=4.0,
                              help='simulator speed-up (default 4)')
             one.add_argument('--record', metavar='PREFIX',
