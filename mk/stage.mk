@@ -1,12 +1,6 @@
 # Stage (issue 7): re-record the committed exploration bag with the package's simulator.
+# The bag and media/map_stage.png come from one autopilot run (tools/screenshot.py, under
+# its own master and Xvfb), so that the committed pair always matches.
 .PHONY: stage-bag
-STAGE_SPEEDUP ?= 2
-STAGE_DURATION ?= 60
 
-stage-bag: setup ## re-record bags/stage_exploration_<date>.bag (/tf, /base_scan) on an autopilot run
-	@rm -f bags/stage_exploration_*.bag bags/stage_exploration_*.bag.active
-	$(RUN) roslaunch $(PKG) stage.launch record:=true speedup:=$(STAGE_SPEEDUP) \
-	  duration:=$(STAGE_DURATION) bag_prefix:=$(CURDIR)/bags/stage_exploration
-	@ls bags/stage_exploration_*.bag >/dev/null 2>&1 \
-	  || { echo "stage-bag: no bag was recorded" >&2; exit 1; }
-	@$(RUN) rosbag info bags/stage_exploration_*.bag
+stage-bag: screenshot-stage ## re-record bags/stage_exploration_<date>.bag (/tf, /base_scan) with its screenshot
