@@ -11,7 +11,7 @@ from lab3_0036465831.planar import pose_from_transform, poses_equal, transform_p
 from lab3_0036465831.point_map import PointMap
 from lab3_0036465831.scan_geometry import ScanProjector
 
-POINT_SCALE = 0.04  # m
+POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
 
