@@ -16,6 +16,8 @@ import re
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.frames import normalize_frame_id
+from lab3_0036465831.planar import yaw_from_quaternion
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
 TF_TOPICS = ('/tf', '/tf_static')
@@ -187,10 +189,6 @@ def package_name(package_xml: str) -> str:
     return match.group(1)
 
 
-def _strip(frame: str) -> str:
-    return frame.lstrip('/')
-
-
 def _transform_values(transform) -> Transform:
     translation = transform.translation
     rotation = transform.rotation
@@ -255,7 +253,8 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     dynamic_poses: Dict[Tuple[str, str], List[tuple]] = {}
     for topic, message, _ in bag.read_messages(topics=tf_topics):
         for transform in message.transforms:
-            edge = (_strip(transform.header.frame_id), _strip(transform.child_frame_id))
+            edge = (normalize_frame_id(transform.header.frame_id),
+                    normalize_frame_id(transform.child_frame_id))
             parents[edge[1]] = edge[0]
             if topic == '/tf_static':
                 static_edges.add(edge)
@@ -270,7 +269,7 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     for _, scan, _ in bag.read_messages(topics=[scan_topic]):
         if scan_frame is None:
             # tf1-era headers say '/laser' for the tree's 'laser'.
-            scan_frame = _strip(scan.header.frame_id)
+            scan_frame = normalize_frame_id(scan.header.frame_id)
             beam_count = len(scan.ranges)
         angle_mins.append(scan.angle_min)
         angle_increments.append(scan.angle_increment)
@@ -365,7 +364,7 @@ def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform, str]:
 
 
 def _yaw_degrees(rotation: Sequence[float]) -> float:
-    return math.degrees(2.0 * math.atan2(rotation[2], rotation[3]))
+    return math.degrees(yaw_from_quaternion(rotation[2], rotation[3]))
 
 
 def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
