@@ -20,6 +20,7 @@ import numpy as np
 
 from lab3_0036465831 import raycast
 from lab3_0036465831.floorplan import GLASS, FloorPlan
+from lab3_0036465831.scan_geometry import beam_angles
 
 FIXED_FRAME = 'map'
 BASE_FRAME = 'base_link'
@@ -188,8 +189,7 @@ def simulate_ranges(plan: FloorPlan, origins: np.ndarray, headings: np.ndarray,
     glass[hit_any] = plan.kinds[hits[hit_any]] == GLASS
     no_return |= glass
     # Grazing incidence: the cosine between the beam and the wall's normal.
-    directions = headings[:, None] + raycast.beam_angles(ANGLE_MIN, ANGLE_INCREMENT,
-                                                         BEAM_COUNT)[None, :]
+    directions = headings[:, None] + beam_angles(ANGLE_MIN, ANGLE_INCREMENT, BEAM_COUNT)[None, :]
     segment = plan.segments[np.maximum(hits, 0)]
     wall_angle = np.arctan2(segment[..., 3] - segment[..., 1], segment[..., 2] - segment[..., 0])
     incidence = np.abs(np.sin(directions - wall_angle))

@@ -14,20 +14,6 @@ import numpy as np
 _TWO_PI = 2.0 * np.pi
 
 
-def beam_angles(angle_min: float, angle_increment: float, beam_count: int) -> np.ndarray:
-    """Return the beam angles of a scan: ``angle_min + i * angle_increment``.
-
-    Args:
-        angle_min: angle of beam 0, radians.
-        angle_increment: angle between neighbouring beams, radians (> 0).
-        beam_count: number of beams.
-
-    Returns:
-        A float64 array of shape (beam_count,).
-    """
-    return angle_min + np.arange(beam_count) * angle_increment
-
-
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Wrap angles to [-pi, pi)."""
     return (angle + np.pi) % _TWO_PI - np.pi

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from lab3_0036465831 import raycast
+from lab3_0036465831.scan_geometry import beam_angles
 
 ANGLE_MIN = -3.0 * math.pi / 4.0
 INCREMENT = math.radians(0.25)
@@ -39,7 +40,7 @@ def _brute_force(origins, headings, angle_min, increment, beams, segments):
 
 
 def test_beam_angles_follow_angle_min_plus_index_times_increment():
-    angles = raycast.beam_angles(ANGLE_MIN, INCREMENT, BEAMS)
+    angles = beam_angles(ANGLE_MIN, INCREMENT, BEAMS)
     assert angles[0] == ANGLE_MIN
     assert angles[131] == pytest.approx(ANGLE_MIN + 131 * INCREMENT)
     assert angles[-1] == pytest.approx(3.0 * math.pi / 4.0)
@@ -48,7 +49,7 @@ def test_beam_angles_follow_angle_min_plus_index_times_increment():
 def test_wall_in_front_gives_distance_over_cosine():
     # A wall x = 5 from y = -10 to 10; the laser at the origin looking along +x.
     ranges, hits = _cast((0.0, 0.0), 0.0, [(5.0, -10.0, 5.0, 10.0)])
-    angles = raycast.beam_angles(ANGLE_MIN, INCREMENT, BEAMS)
+    angles = beam_angles(ANGLE_MIN, INCREMENT, BEAMS)
     inside = np.abs(angles) < math.atan2(10.0, 5.0) - 1e-9
     np.testing.assert_allclose(ranges[inside], 5.0 / np.cos(angles[inside]), rtol=1e-12)
     assert ranges[540] == pytest.approx(5.0)
@@ -87,7 +88,7 @@ def test_closed_room_every_beam_hits_at_the_closed_form_distance():
     # Square room 10 x 10 centred on the laser: range = 5 / max(|cos a|, |sin a|).
     room = [(-5, -5, 5, -5), (5, -5, 5, 5), (5, 5, -5, 5), (-5, 5, -5, -5)]
     ranges, hits = _cast((0.0, 0.0), 0.3, room)
-    angles = raycast.beam_angles(ANGLE_MIN, INCREMENT, BEAMS) + 0.3
+    angles = beam_angles(ANGLE_MIN, INCREMENT, BEAMS) + 0.3
     expected = 5.0 / np.maximum(np.abs(np.cos(angles)), np.abs(np.sin(angles)))
     np.testing.assert_allclose(ranges, expected, rtol=1e-9)
     assert np.all(hits >= 0)
