@@ -395,8 +395,8 @@ def _say(msg):
 
 
 def _package_name():
-    with open(os.path.join(TOP, 'package.xml'), encoding='utf-8') as f:
-        return re.search(r'<name>\s*([^<\s]+)\s*</name>', f.read()).group(1)
+    from lab3_0036465831.answers import package_name
+    return package_name(os.path.join(TOP, 'package.xml'))
 
 
 def _start_rviz(session, config):
