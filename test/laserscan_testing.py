@@ -28,6 +28,7 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
 from lab3_0036465831.fer_bag import planar_transform
+from lab3_0036465831.markers import xy_from_points
 
 PACKAGE = 'lab3_0036465831'
 
@@ -163,7 +164,7 @@ def reference_fixed_points(core, fixed_frame, scan):
 
 def marker_xy(marker):
     """Return the (N, 2) x, y of a marker's points."""
-    return np.array([(p.x, p.y) for p in marker.points], dtype=np.float64).reshape(-1, 2)
+    return xy_from_points(marker.points)
 
 
 # ---------------------------------------------------------------- processes and topics
