@@ -290,8 +290,8 @@ def _still_seconds(poses: Sequence[tuple], start: float) -> float:
     if not poses:
         return 0.0
     first = poses[0][1]
+    before = first.translation + first.rotation
     for stamp, pose in poses:
-        before = first.translation + first.rotation
         now = pose.translation + pose.rotation
         moved = max(abs(a - b) for a, b in zip(before, now))
         if moved > _STILL_TOLERANCE:
