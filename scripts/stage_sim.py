@@ -168,12 +168,7 @@ class StageSim:
         self.footprint_to_base.header.stamp = stamp
         self.tf_broadcaster.sendTransform(self.footprint_to_base)
 
-        odom = Odometry()
-        odom.header.stamp = stamp
-        odom.header.frame_id = ODOM_FRAME
-        odom.pose.pose.position.x = step.odom.x
-        odom.pose.pose.position.y = step.odom.y
-        odom.pose.pose.orientation = _quaternion(step.odom.yaw)
+        odom = _odometry(stamp, step.odom)
         odom.twist.twist.linear.x = step.linear
         odom.twist.twist.angular.z = step.angular
         self.odom_publisher.publish(odom)
@@ -186,18 +181,24 @@ class StageSim:
         odom_to_footprint.transform.rotation = _quaternion(step.odom.yaw)
         self.tf_broadcaster.sendTransform(odom_to_footprint)
 
-        ground_truth = Odometry()
-        ground_truth.header.stamp = stamp
-        ground_truth.header.frame_id = ODOM_FRAME
-        ground_truth.pose.pose.position.x = step.pose.x
-        ground_truth.pose.pose.position.y = step.pose.y
-        ground_truth.pose.pose.orientation = _quaternion(step.pose.yaw)
+        ground_truth = _odometry(stamp, step.pose)
         velocity = step.ground_truth_velocity
         ground_truth.twist.twist.linear.x = velocity[0]
         ground_truth.twist.twist.linear.y = velocity[1]
         ground_truth.twist.twist.angular.z = velocity[2]
         self.ground_truth_publisher.publish(ground_truth)
         self.clock_publisher.publish(Clock(clock=stamp))
+
+
+def _odometry(stamp, pose):
+    """Return an Odometry in the odom frame with ``pose``'s position and yaw, twist zero."""
+    odom = Odometry()
+    odom.header.stamp = stamp
+    odom.header.frame_id = ODOM_FRAME
+    odom.pose.pose.position.x = pose.x
+    odom.pose.pose.position.y = pose.y
+    odom.pose.pose.orientation = _quaternion(pose.yaw)
+    return odom
 
 
 def _quaternion(yaw):
