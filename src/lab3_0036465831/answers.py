@@ -16,7 +16,7 @@ import re
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.frames import normalize_frame_id
+from lab3_0036465831.frames import canonical_topic, normalize_frame_id
 from lab3_0036465831.planar import yaw_from_quaternion
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
@@ -212,8 +212,8 @@ def _choose_scan_topic(bag_name: str, topics: dict, scan_topic: Optional[str]) -
     scan_topics = _scan_topics(topics)
     if scan_topic is not None:
         # Either spelling names a topic: 'scan_rear' is /scan_rear, as the bag may have it.
-        wanted = '/' + scan_topic.strip('/')
-        matches = [name for name in scan_topics if '/' + name.strip('/') == wanted]
+        wanted = canonical_topic(scan_topic)
+        matches = [name for name in scan_topics if canonical_topic(name) == wanted]
         if not matches:
             raise Lab3Error('%s has no LaserScan topic %s; its LaserScan topics: %s'
                             % (bag_name, wanted, ', '.join(scan_topics) or 'none'))

@@ -12,6 +12,7 @@ import genpy
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.frames import canonical_topic
 
 
 def open_bag(path: str, skip_index: bool = False) -> rosbag.Bag:
@@ -132,15 +133,11 @@ def open_bag_streaming(path: str) -> rosbag.Bag:
     return open_bag(path, skip_index=True)
 
 
-def _canonical_topic(topic: str) -> str:
-    return '/' + topic.strip('/')
-
-
 def bag_connections(bag: rosbag.Bag, topics: Sequence[str]) -> list:
     """Return the bag's connections on ``topics`` (leading slash optional), in bag order."""
-    wanted = {_canonical_topic(topic) for topic in topics}
+    wanted = {canonical_topic(topic) for topic in topics}
     return [connection for connection in bag._connections.values()
-            if _canonical_topic(connection.topic) in wanted]
+            if canonical_topic(connection.topic) in wanted]
 
 
 def bag_topics(bag: rosbag.Bag) -> list:

@@ -24,6 +24,7 @@ import numpy as np
 
 from lab3_0036465831 import fer_bag
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.frames import canonical_topic
 
 CALLERIDS = {
     fer_bag.TF_TOPIC: '/carmen_log_player',
@@ -174,7 +175,7 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
     from tf2_msgs.msg import TFMessage
 
     # As a recorder names it: a topic given as 'base_scan' is played as /base_scan.
-    topic = '/' + topic.strip('/')
+    topic = canonical_topic(topic)
     if topic in (fer_bag.TF_TOPIC, fer_bag.TF_STATIC_TOPIC, '/'):
         raise Lab3Error('%s cannot be the LaserScan topic' % topic)
     beam_count = log.ranges.shape[1]

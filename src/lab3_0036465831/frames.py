@@ -1,4 +1,4 @@
-"""Frame id helpers shared by the nodes (pure Python, no rospy)."""
+"""Frame id and topic name helpers shared by the nodes and tools (pure Python, no rospy)."""
 
 
 def normalize_frame_id(frame_id) -> str:
@@ -16,3 +16,11 @@ def normalize_frame_id(frame_id) -> str:
         The id without its leading '/' characters (other characters untouched).
     """
     return str(frame_id).lstrip('/')
+
+
+def canonical_topic(topic: str) -> str:
+    """Return a topic name as a recorded bag spells it: one leading '/', no trailing one.
+
+    ``scan_rear``, ``/scan_rear`` and ``/scan_rear/`` all name ``/scan_rear``.
+    """
+    return '/' + topic.strip('/')
