@@ -22,6 +22,7 @@ from typing import NamedTuple, Tuple
 
 import numpy as np
 
+from lab3_0036465831.scan_geometry import beam_angles
 from lab3_0036465831.stage_world import Pose2D, World
 
 WATCHDOG = 0.2  # seconds of sim time a cmd_vel lasts (stage_ros)
@@ -320,7 +321,7 @@ class StageSimulation:
         self._watchdog_steps = int(round(watchdog / self.dt))
         laser = world.robot.laser
         increment = laser.fov / (laser.samples - 1)
-        angles = -laser.fov / 2.0 + np.arange(laser.samples) * increment
+        angles = beam_angles(-laser.fov / 2.0, increment, laser.samples)
         self.scan_geometry = ScanGeometry(-laser.fov / 2.0, laser.fov / 2.0, increment,
                                           laser.range_min, laser.range_max, angles)
         robot = world.robot
