@@ -1,5 +1,4 @@
 """The screenshots are RViz frames with a map in them; the tool's own checks can fail."""
-import ast
 import os
 import sys
 
@@ -10,6 +9,7 @@ TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 sys.path.insert(0, os.path.join(TOP, 'tools'))
 
 import screenshot  # noqa: E402
+from script_constants import script_constant  # noqa: E402
 
 PANEL = (239, 239, 239)
 GRID = (110, 110, 112)
@@ -102,17 +102,6 @@ def test_colour_share_counts_a_marker_colour_only():
     assert 0.01 < green < 0.06
     assert screenshot.colour_share(frame, (1.0, 0.0, 1.0)) == 0.0
     assert screenshot.colour_share(rviz_like_frame(), (0.0, 0.8, 0.3)) == 0.0
-
-
-def script_constant(script, name):
-    """Read a constant assigned at the top level of a script, without importing it."""
-    with open(os.path.join(TOP, 'scripts', script)) as f:
-        tree = ast.parse(f.read())
-    for node in tree.body:
-        if isinstance(node, ast.Assign) and any(getattr(t, 'id', None) == name
-                                                for t in node.targets):
-            return ast.literal_eval(node.value)
-    raise AssertionError('%s has no %s' % (script, name))
 
 
 @pytest.mark.parametrize('name', ['map_fer.png', 'map_stage.png'])

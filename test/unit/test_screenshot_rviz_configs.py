@@ -1,5 +1,4 @@
 """The RViz configurations show what the assignment asks, framed on the whole map."""
-import ast
 import colorsys
 import math
 import os
@@ -12,6 +11,7 @@ TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 sys.path.insert(0, os.path.join(TOP, 'tools'))
 
 import screenshot  # noqa: E402
+from script_constants import script_constant  # noqa: E402
 from lab3_0036465831.floorplan import ground_floor  # noqa: E402
 from lab3_0036465831.stage_world import load_world  # noqa: E402
 
@@ -29,17 +29,6 @@ def load(name):
 
 def displays(config, cls):
     return [d for d in config['Visualization Manager']['Displays'] if d['Class'] == cls]
-
-
-def script_constant(script, name):
-    """Read a constant assigned at the top level of a script, without importing it."""
-    with open(os.path.join(TOP, 'scripts', script)) as f:
-        tree = ast.parse(f.read())
-    for node in tree.body:
-        if isinstance(node, ast.Assign) and any(getattr(t, 'id', None) == name
-                                                for t in node.targets):
-            return ast.literal_eval(node.value)
-    raise AssertionError('%s has no %s' % (script, name))
 
 
 @pytest.mark.parametrize('name', sorted(CONFIGS))
