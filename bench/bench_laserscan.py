@@ -90,9 +90,9 @@ def bench_per_scan(bag_path, count, repeats):
     from laser_geometry import LaserProjection
     from sensor_msgs import point_cloud2
 
-    from lab3_0036465831.markers import points_from_xy
-    from lab3_0036465831.planar import pose_from_transform, transform_points
-    from lab3_0036465831.scan_geometry import ScanProjector
+    from lab3_0036465831.ros_io.markers import points_from_xy
+    from lab3_0036465831.core.planar import pose_from_transform, transform_points
+    from lab3_0036465831.core.scan_geometry import ScanProjector
 
     core, scans, transforms = _load(bag_path, count, 30.0)
     projector = ScanProjector()

@@ -1,13 +1,13 @@
 # Task 1: Lab 2 style turtlesim chase recordings (data/, generated) and their processed bags
 # (bags/, committed, as the assignment asks). The names are what tools/make_chase_bags.py
-# derives from the seed (test/unit/test_turtlesim.py checks that they agree).
+# derives from the seed (test/unit/test_chase_recording.py checks that they agree).
 CHASE_SEED := 1
 CHASE_DURATION := 60
 CHASE_SECOND_TURTLE := chase_second_turtle_2023-11-05-16-11-59
 CHASE_MOUSE := chase_mouse_2023-11-05-16-41-59
-CHASE_GENERATOR := tools/make_chase_bags.py src/lab3_0036465831/turtlesim.py
-CHASE_PROCESSOR := scripts/process_turtle_chase.py src/lab3_0036465831/chase.py \
-  src/lab3_0036465831/bagio.py
+CHASE_GENERATOR := tools/make_chase_bags.py src/$(PKG)/standins/chase_recording.py
+CHASE_PROCESSOR := scripts/process_turtle_chase.py src/$(PKG)/core/chase.py \
+  src/$(PKG)/ros_io/bagio.py
 
 .PHONY: chase-bags
 data: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(DATA)/$(CHASE_MOUSE).bag

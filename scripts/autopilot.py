@@ -7,10 +7,10 @@ import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 
-from lab3_0036465831.autopilot import PurePursuit, plan_tour
+from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.planar import yaw_from_quaternion
-from lab3_0036465831.stage_world import Pose2D, load_world
+from lab3_0036465831.core.planar import yaw_from_quaternion
+from lab3_0036465831.standins.stage.world import Pose2D, load_world
 
 PACKAGE = 'lab3_0036465831'
 

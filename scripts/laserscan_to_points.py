@@ -5,11 +5,11 @@ import tf2_ros
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.frames import normalize_frame_id
-from lab3_0036465831.markers import make_points_marker, points_from_xy
-from lab3_0036465831.planar import pose_from_transform, poses_equal, transform_points
-from lab3_0036465831.point_map import PointMap
-from lab3_0036465831.scan_geometry import ScanProjector
+from lab3_0036465831.ros_io.frames import normalize_frame_id
+from lab3_0036465831.ros_io.markers import make_points_marker, points_from_xy
+from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transform_points
+from lab3_0036465831.core.point_map import PointMap
+from lab3_0036465831.core.scan_geometry import ScanProjector
 
 POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque

@@ -4,8 +4,8 @@ import rospy
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.markers import make_points_marker, points_from_xy
-from lab3_0036465831.scan_geometry import ScanProjector
+from lab3_0036465831.ros_io.markers import make_points_marker, points_from_xy
+from lab3_0036465831.core.scan_geometry import ScanProjector
 
 POINT_SCALE = 0.04  # m
 POINT_COLOR = (1.0, 0.55, 0.0, 1.0)  # orange, opaque

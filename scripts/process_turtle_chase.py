@@ -20,7 +20,8 @@ import genmsg
 import genpy
 import genpy.dynamic
 
-from lab3_0036465831 import bagio, chase
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.core import chase
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.msg import ChaserStatus
 

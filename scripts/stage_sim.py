@@ -18,9 +18,9 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.sim_core import StageSimulation
-from lab3_0036465831.stage_world import load_world, world_argument
-from lab3_0036465831.wall_timer import WallTimer
+from lab3_0036465831.standins.stage.sim import StageSimulation
+from lab3_0036465831.standins.stage.world import load_world, world_argument
+from lab3_0036465831.standins.stage.wall_timer import WallTimer
 
 PACKAGE = 'lab3_0036465831'
 ODOM_FRAME = 'odom'

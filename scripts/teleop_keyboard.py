@@ -9,9 +9,9 @@ import tty
 import rospy
 from geometry_msgs.msg import Twist
 
-from lab3_0036465831.teleop import USAGE, TeleopState, handle_key, speeds_line, \
+from lab3_0036465831.standins.stage.teleop import USAGE, TeleopState, handle_key, speeds_line, \
     twist_components
-from lab3_0036465831.wall_timer import WallTimer
+from lab3_0036465831.standins.stage.wall_timer import WallTimer
 
 POLL_PERIOD = 0.01  # seconds between looks at the keyboard
 

@@ -7,8 +7,8 @@ from nav_msgs.msg import Path
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.frames import normalize_frame_id
-from lab3_0036465831.trajectory import path_publish_due, plan_trajectory_step
+from lab3_0036465831.ros_io.frames import normalize_frame_id
+from lab3_0036465831.core.trajectory import path_publish_due, plan_trajectory_step
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
 LINE_WIDTH_M = 0.15

@@ -6,8 +6,8 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.bagio import atomic_bag_writer, open_bag
-from lab3_0036465831.fer_bag import planar_transform
+from lab3_0036465831.ros_io.bagio import atomic_bag_writer, open_bag
+from lab3_0036465831.standins.fer.mission import planar_transform
 
 TF_STATIC_CONNECTION_HEADER = {
     'topic': '/tf_static',

@@ -23,7 +23,7 @@ import tf2_ros
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831 import floorplan
+from lab3_0036465831.standins.fer import floorplan
 
 PACKAGE = 'lab3_0036465831'
 PLAY_FROM = 20.0

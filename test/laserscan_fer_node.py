@@ -46,7 +46,7 @@ class TestFerMap(unittest.TestCase):
         cls.bag_path = _fer_bag()
         if not os.path.exists(cls.bag_path):
             raise unittest.SkipTest('%s is missing: run `make data` first' % cls.bag_path)
-        from lab3_0036465831 import floorplan
+        from lab3_0036465831.standins.fer import floorplan
         cls.plan = floorplan.load_floorplan(cls.bag_path)
         cls.directory = tempfile.mkdtemp(prefix='laserscan_fer_')
         cls.collector = lt.RawMarkerCollector('/points')

@@ -27,8 +27,8 @@ from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.fer_bag import planar_transform
-from lab3_0036465831.markers import xy_from_points
+from lab3_0036465831.standins.fer.mission import planar_transform
+from lab3_0036465831.ros_io.markers import xy_from_points
 
 PACKAGE = 'lab3_0036465831'
 

@@ -29,9 +29,9 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.raycast import cast_scans
-from lab3_0036465831.sim_core import compose, integrate_diff_drive
-from lab3_0036465831.stage_world import Pose2D
+from lab3_0036465831.standins.fer.raycast import cast_scans
+from lab3_0036465831.standins.stage.sim import compose, integrate_diff_drive
+from lab3_0036465831.standins.stage.world import Pose2D
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import stage_testworld  # noqa: E402

@@ -26,7 +26,7 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.stage_world import Pose2D
+from lab3_0036465831.standins.stage.world import Pose2D
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import stage_testworld  # noqa: E402

@@ -22,7 +22,7 @@ from visualization_msgs.msg import Marker
 
 import trajectory_harness as harness
 from bagfixtures_trajectory import read_tf, reference_buffer
-from lab3_0036465831.frames import normalize_frame_id
+from lab3_0036465831.ros_io.frames import normalize_frame_id
 
 TOLERANCE = 1e-9
 REAL_DATA = os.path.join(os.path.dirname(os.path.realpath(__file__)), os.pardir, os.pardir,

@@ -9,7 +9,7 @@ import time
 import rosgraph
 import rospy
 
-from lab3_0036465831.bagio import open_bag
+from lab3_0036465831.ros_io.bagio import open_bag
 
 PACKAGE = 'lab3_0036465831'
 STARTUP_LINES = ['Starting the trajectory visualization node.',

@@ -12,7 +12,8 @@ import argparse
 import math
 import sys
 
-from lab3_0036465831 import bagio, carmen
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins import carmen
 from lab3_0036465831.errors import Lab3Error
 
 

@@ -51,7 +51,7 @@ ALLOWED = [
     'msg/*.msg',
     'launch/*.launch',
     'scripts/*.py',
-    'src/%(pkg)s/*.py',
+    'src/%(pkg)s/**/*.py',
     'media/answers.pdf',
     'worlds/*',
 ]
@@ -77,7 +77,15 @@ def _patterns(patterns, pkg):
 
 
 def match_path(name, pattern):
-    """Match a relative path against a pattern whose * never crosses a folder."""
+    """Tell whether an archive path matches a pattern; ``*`` stays within one folder.
+
+    ``DIR/**/PATTERN`` matches PATTERN in DIR and in any of its subfolders.
+    """
+    if '/**/' in pattern:
+        top, leaf = pattern.split('/**/', 1)
+        folder, _, base = name.rpartition('/')
+        return ((folder == top or folder.startswith(top + '/'))
+                and fnmatch.fnmatchcase(base, leaf))
     return (name.count('/') == pattern.count('/')) and fnmatch.fnmatchcase(name, pattern)
 
 

@@ -14,7 +14,7 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831 import answers
+from lab3_0036465831.reporting import answers
 from lab3_0036465831.errors import Lab3Error
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))

@@ -15,7 +15,8 @@ from typing import Optional
 import genpy
 import rosbag
 
-from lab3_0036465831 import bagio, turtlesim
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 
 
@@ -26,7 +27,7 @@ def write_chase_bag(path: str, kind: str, seed: int, duration: float,
     count = 0
     with bagio.atomic_bag_writer(path, compression) as bag:
         headers = {}
-        for record in turtlesim.simulate_chase(kind, seed, duration, target_type):
+        for record in chase_recording.simulate_chase(kind, seed, duration, target_type):
             header = headers.get(record.topic)
             if header is None:
                 header = headers[record.topic] = {
@@ -48,7 +49,7 @@ def _publisher(topic: str, kind: str) -> str:
         return '/turtle_chaser'
     if topic == '/turtle2/cmd_vel':
         return '/teleop_twist_keyboard'
-    if topic == turtlesim.TARGET_TOPICS['mouse']:
+    if topic == chase_recording.TARGET_TOPICS['mouse']:
         return '/mouse_pointer'
     return '/rosout_publisher'
 
@@ -56,17 +57,17 @@ def _publisher(topic: str, kind: str) -> str:
 def main(argv=None) -> int:
     """Run the tool; returns the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--kind', choices=turtlesim.SESSION_KINDS, required=True)
+    parser.add_argument('--kind', choices=chase_recording.SESSION_KINDS, required=True)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--duration', type=float, default=60.0, help='seconds (default 60)')
     parser.add_argument('--out-dir', default='data')
-    parser.add_argument('--target-type', choices=turtlesim.TARGET_TYPES,
+    parser.add_argument('--target-type', choices=chase_recording.TARGET_TYPES,
                         help='message type of the mouse target (default turtlesim/Pose)')
     parser.add_argument('--compression', choices=('none', 'bz2', 'lz4'), default='none')
     parser.add_argument('--print-name', action='store_true',
                         help='only print the path the bag would get')
     args = parser.parse_args(argv)
-    path = os.path.join(args.out_dir, turtlesim.bag_name(args.kind, args.seed))
+    path = os.path.join(args.out_dir, chase_recording.bag_name(args.kind, args.seed))
     if not args.print_name:
         try:
             os.makedirs(args.out_dir, exist_ok=True)

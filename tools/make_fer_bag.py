@@ -13,7 +13,9 @@ import os
 import sys
 import time
 
-from lab3_0036465831 import bagio, fer_bag, floorplan
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins.fer import mission
+from lab3_0036465831.standins.fer import floorplan
 from lab3_0036465831.errors import Lab3Error
 
 DEFAULT_OUTPUT = os.path.join('data', 'fer-bc-ground-floor.bag')
@@ -25,12 +27,12 @@ def generate(output: str, seed: int) -> dict:
     if not os.path.isdir(directory):  # before a minute of work, not after it
         raise Lab3Error('output directory does not exist: %s' % directory)
     plan = floorplan.ground_floor()
-    trajectory = fer_bag.mission()
+    trajectory = mission.mission()
     started = time.monotonic()
-    data = fer_bag.simulate(plan, trajectory, seed=seed)
+    data = mission.simulate(plan, trajectory, seed=seed)
     simulated = time.monotonic()
     with bagio.atomic_bag_writer(output) as bag:
-        count = fer_bag.write_bag(bag, data)
+        count = mission.write_bag(bag, data)
     written = time.monotonic()
     image, info = floorplan.render(plan)
     image_file = floorplan.image_path(output)

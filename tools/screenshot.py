@@ -395,7 +395,7 @@ def _say(msg):
 
 
 def _package_name():
-    from lab3_0036465831.answers import package_name
+    from lab3_0036465831.reporting.answers import package_name
     return package_name(os.path.join(TOP, 'package.xml'))
 
 
@@ -512,8 +512,8 @@ def _wait_for_run(session, monitor, launch, start_time, end_time, rate):
 def _share_on_stage_walls(world_path, points, tolerance=0.05):
     """Return the share of Stage map points (odom) within tolerance of the world's walls."""
     from lab3_0036465831.errors import Lab3Error
-    from lab3_0036465831.sim_core import OccupancyGrid
-    from lab3_0036465831.stage_world import load_world
+    from lab3_0036465831.standins.stage.sim import OccupancyGrid
+    from lab3_0036465831.standins.stage.world import load_world
     if not len(points):
         return None
     try:
@@ -544,7 +544,7 @@ def _share_on_stage_walls(world_path, points, tolerance=0.05):
 def _share_on_walls(bag_path, points, tolerance=0.05):
     """Return the share of map points within tolerance of the ground-truth walls, or None."""
     from lab3_0036465831.errors import Lab3Error
-    from lab3_0036465831.floorplan import floorplan_path, load_floorplan
+    from lab3_0036465831.standins.fer.floorplan import floorplan_path, load_floorplan
     if not len(points) or not os.path.isfile(floorplan_path(bag_path)):
         return None
     try:

@@ -10,9 +10,9 @@ import rospy
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831 import answers
+from lab3_0036465831.reporting import answers
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.fer_bag import planar_transform
+from lab3_0036465831.standins.fer.mission import planar_transform
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 

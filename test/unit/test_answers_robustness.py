@@ -13,7 +13,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831 import answers
+from lab3_0036465831.reporting import answers
 from lab3_0036465831.errors import Lab3Error
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))

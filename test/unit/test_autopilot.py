@@ -6,10 +6,10 @@ import sys
 import numpy as np
 import pytest
 
-from lab3_0036465831.autopilot import PurePursuit, plan_tour
+from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.sim_core import OccupancyGrid, StageSimulation
-from lab3_0036465831.stage_world import Pose2D, load_world
+from lab3_0036465831.standins.stage.sim import OccupancyGrid, StageSimulation
+from lab3_0036465831.standins.stage.world import Pose2D, load_world
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import stage_testworld  # noqa: E402
@@ -80,7 +80,7 @@ def test_start_inside_an_obstacle_is_an_error(tmp_path):
 def test_pure_pursuit_converges_onto_a_straight_line():
     follower = PurePursuit(np.array([[0.0, 0.0], [10.0, 0.0]]), speed=0.5, loop=False)
     pose = Pose2D(0.0, 0.6, math.radians(30.0))
-    from lab3_0036465831.sim_core import integrate_diff_drive
+    from lab3_0036465831.standins.stage.sim import integrate_diff_drive
     for _ in range(150):
         linear, angular = follower.command(pose)
         assert abs(angular) <= 1.0 and 0.0 <= linear <= 0.5

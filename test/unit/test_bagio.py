@@ -5,7 +5,7 @@ import pytest
 import rosbag
 from std_msgs.msg import String
 
-from lab3_0036465831.bagio import atomic_bag_writer, open_bag
+from lab3_0036465831.ros_io.bagio import atomic_bag_writer, open_bag
 from lab3_0036465831.errors import Lab3Error
 
 

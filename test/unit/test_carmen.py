@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rosbag
 
-from lab3_0036465831 import carmen
+from lab3_0036465831.standins import carmen
 from lab3_0036465831.errors import Lab3Error
 
 TOP = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..')

@@ -1,4 +1,4 @@
-"""Unit tests of the chase statistics (lab3_0036465831.chase) against hand-computed cases."""
+"""Unit tests of the chase statistics (lab3_0036465831.core.chase) against hand-computed cases."""
 import io
 import math
 
@@ -10,7 +10,8 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 
-from lab3_0036465831 import chase, turtlesim
+from lab3_0036465831.core import chase
+from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 
 
@@ -115,7 +116,8 @@ def _stamped(message):
 
 
 POSITION_CASES = [
-    (turtlesim.pose_class(), lambda: turtlesim.pose_class()(x=1.5, y=-2.25, theta=3.0)),
+    (chase_recording.pose_class(),
+     lambda: chase_recording.pose_class()(x=1.5, y=-2.25, theta=3.0)),
     (Point, lambda: Point(x=1.5, y=-2.25, z=9.0)),
     (Pose2D, lambda: Pose2D(x=1.5, y=-2.25, theta=1.0)),
     (Pose, lambda: Pose(position=Point(x=1.5, y=-2.25))),
@@ -134,10 +136,11 @@ def test_position_reader_finds_x_and_y(msg_class, make):
 
 
 def test_position_reader_keeps_float32_values_exactly():
-    pose = turtlesim.pose_class()(x=5.544445, y=0.1)
+    pose = chase_recording.pose_class()(x=5.544445, y=0.1)
     data = serialize(pose)
-    decoded = turtlesim.pose_class()().deserialize(data)
-    assert chase.position_reader(turtlesim.pose_class(), '/p')(data) == (decoded.x, decoded.y)
+    decoded = chase_recording.pose_class()().deserialize(data)
+    reader = chase.position_reader(chase_recording.pose_class(), '/p')
+    assert reader(data) == (decoded.x, decoded.y)
     assert decoded.x != 5.544445  # really a float32
 
 
@@ -148,7 +151,7 @@ def test_position_reader_rejects_types_without_a_position(msg_class):
         chase.position_reader(msg_class, '/cmd')
 
 
-@pytest.mark.parametrize('msg_class', [turtlesim.pose_class(), PoseStamped])
+@pytest.mark.parametrize('msg_class', [chase_recording.pose_class(), PoseStamped])
 def test_position_reader_reports_a_truncated_message(msg_class):
     reader = chase.position_reader(msg_class, '/target')
     with pytest.raises(Lab3Error, match='/target'):

@@ -12,7 +12,8 @@ import rosbag
 from geometry_msgs.msg import Point
 from std_msgs.msg import String
 
-from lab3_0036465831 import bagio, turtlesim
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 
 REAL_BAG = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..', 'shared',
@@ -21,7 +22,7 @@ REAL_BAG = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '
 
 def write_bag(path, times, compression='none', chunk_threshold=1024):
     """Write /a (turtlesim/Pose), /b (Point) and /c (String) messages at the given times."""
-    pose = turtlesim.pose_class()
+    pose = chase_recording.pose_class()
     with rosbag.Bag(str(path), 'w', compression=compression,
                     chunk_threshold=chunk_threshold) as bag:
         for index, (topic, t_ns) in enumerate(times):

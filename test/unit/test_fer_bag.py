@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import rosbag
 
-from lab3_0036465831 import fer_bag, floorplan
+from lab3_0036465831.standins.fer import mission
+from lab3_0036465831.standins.fer import floorplan
 
 TOOL = os.path.join(os.path.dirname(__file__), '..', '..', 'tools', 'make_fer_bag.py')
 
@@ -27,7 +28,7 @@ def plan():
 
 @pytest.fixture(scope='module')
 def trajectory():
-    return fer_bag.mission()
+    return mission.mission()
 
 
 @pytest.fixture(scope='module')
@@ -70,7 +71,7 @@ def test_mission_is_minutes_long_at_walking_speed_and_comes_back(trajectory):
     times = np.arange(0.0, trajectory.duration, 0.02)
     x, y, yaw = trajectory.at(times)
     speed = np.hypot(np.diff(x), np.diff(y)) / 0.02
-    assert speed.max() <= fer_bag.CRUISE_SPEED + 1e-6
+    assert speed.max() <= mission.CRUISE_SPEED + 1e-6
     assert 0.6 < np.hypot(np.diff(x), np.diff(y)).sum() / (trajectory.duration - 25.0) < 1.0
     assert np.abs(np.diff(yaw)).max() / 0.02 < 1.5  # rad/s
     assert math.hypot(x[-1] - x[0], y[-1] - y[0]) < 2.0
@@ -83,9 +84,9 @@ def test_mission_keeps_clear_of_every_wall_and_window(plan, trajectory):
 
 
 def test_laser_pose_is_ahead_of_the_base():
-    origins, headings = fer_bag.laser_poses(np.array([1.0]), np.array([2.0]),
+    origins, headings = mission.laser_poses(np.array([1.0]), np.array([2.0]),
                                             np.array([math.pi / 2]))
-    np.testing.assert_allclose(origins[0], [1.0, 2.0 + fer_bag.LASER_OFFSET[0]], atol=1e-12)
+    np.testing.assert_allclose(origins[0], [1.0, 2.0 + mission.LASER_OFFSET[0]], atol=1e-12)
     assert headings[0] == pytest.approx(math.pi / 2)
 
 
@@ -95,23 +96,23 @@ def test_simulated_ranges_zero_for_glass_open_air_and_range(plan):
     rng = np.random.default_rng(0)
     origins = np.array([(30.0, 33.0), (3.0, 11.5)])
     headings = np.array([math.pi / 2, math.pi])
-    ranges = fer_bag.simulate_ranges(plan, origins, headings, rng)
+    ranges = mission.simulate_ranges(plan, origins, headings, rng)
     assert ranges.dtype == np.float32
     assert ranges[0, 540] == 0.0
     assert ranges[1, 540] == 0.0
     # Looking south instead, through the hall's wide opening, the beam reaches the main
     # corridor's south wall (y = 10), 23 m away.
-    back = fer_bag.simulate_ranges(plan, origins[:1], headings[:1] + math.pi, rng)
+    back = mission.simulate_ranges(plan, origins[:1], headings[:1] + math.pi, rng)
     assert back[0, 540] == pytest.approx(23.0, abs=0.05)
-    assert np.all((ranges == 0.0) | ((ranges >= fer_bag.RANGE_MIN)
-                                     & (ranges < fer_bag.RANGE_MAX)))
+    assert np.all((ranges == 0.0) | ((ranges >= mission.RANGE_MIN)
+                                     & (ranges < mission.RANGE_MAX)))
 
 
 def test_simulated_noise_is_small_and_millimetric(plan):
     rng = np.random.default_rng(1)
     origins = np.tile([(30.0, 20.0)], (200, 1))
     headings = np.zeros(200)
-    ranges = fer_bag.simulate_ranges(plan, origins, headings, rng).astype(np.float64)
+    ranges = mission.simulate_ranges(plan, origins, headings, rng).astype(np.float64)
     straight = ranges[:, 540]  # east, past the desk, to the hall's east wall x = 44
     assert np.mean(straight) == pytest.approx(14.0, abs=0.005)
     assert 0.005 < np.std(straight) < 0.02

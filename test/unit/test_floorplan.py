@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from lab3_0036465831 import floorplan
+from lab3_0036465831.standins.fer import floorplan
 from lab3_0036465831.errors import Lab3Error
 
 

@@ -1,10 +1,10 @@
-"""Tests of lab3_0036465831.frames."""
+"""Tests of lab3_0036465831.ros_io.frames."""
 import pytest
 import rospy
 import tf2_ros
 from geometry_msgs.msg import TransformStamped
 
-from lab3_0036465831.frames import normalize_frame_id
+from lab3_0036465831.ros_io.frames import normalize_frame_id
 
 
 @pytest.mark.parametrize('frame_id, expected', [

@@ -1,4 +1,4 @@
-"""Unit tests of lab3_0036465831.planar, checked against tf2_geometry_msgs."""
+"""Unit tests of lab3_0036465831.core.planar, checked against tf2_geometry_msgs."""
 import math
 
 import numpy as np
@@ -7,8 +7,8 @@ import rospy
 import tf2_geometry_msgs
 from geometry_msgs.msg import PointStamped, TransformStamped
 
-from lab3_0036465831.planar import (pose_from_transform, poses_equal, rotate_translate,
-                                    transform_points, yaw_from_quaternion)
+from lab3_0036465831.core.planar import (pose_from_transform, poses_equal, rotate_translate,
+                                         transform_points, yaw_from_quaternion)
 
 
 def _transform(tx, ty, tz, qx, qy, qz, qw):

@@ -1,7 +1,7 @@
-"""Unit tests of lab3_0036465831.point_map: accumulation, grid deduplication, the bound."""
+"""Unit tests of lab3_0036465831.core.point_map: accumulation, grid deduplication, the bound."""
 import numpy as np
 
-from lab3_0036465831.point_map import PointMap
+from lab3_0036465831.core.point_map import PointMap
 
 
 def _apply(store, point_map, x, y):

@@ -1,11 +1,11 @@
-"""Unit tests of lab3_0036465831.markers: the fast Point list is a real, distinct Point list."""
+"""ros_io.markers: the fast Point list is a real, distinct Point list."""
 from io import BytesIO
 
 import numpy as np
 from geometry_msgs.msg import Point
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.markers import make_points_marker, points_from_xy, xy_from_points
+from lab3_0036465831.ros_io.markers import make_points_marker, points_from_xy, xy_from_points
 
 
 def test_points_are_distinct_real_points_that_serialise():

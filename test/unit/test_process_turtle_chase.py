@@ -22,7 +22,7 @@ import pytest
 import rosbag
 from geometry_msgs.msg import Twist
 
-from lab3_0036465831 import turtlesim
+from lab3_0036465831.standins import chase_recording
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
@@ -128,17 +128,17 @@ def digest(path):
 def sessions(tmp_path_factory):
     """One generated recording of each kind, in its own directory."""
     made = {}
-    for kind in turtlesim.SESSION_KINDS:
+    for kind in chase_recording.SESSION_KINDS:
         directory = tmp_path_factory.mktemp(kind)
         made[kind] = generate(directory, kind)
     return made
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_both_session_kinds_print_and_write_exactly(sessions, kind):
     bag_path = sessions[kind]
     directory, name = os.path.split(bag_path)
-    topic = turtlesim.TARGET_TOPICS[kind]
+    topic = chase_recording.TARGET_TOPICS[kind]
     before = digest(bag_path)
     result = run_script(name, topic, cwd=directory)
     assert result.returncode == 0, result.stderr
@@ -172,7 +172,7 @@ def test_a_second_run_replaces_the_processed_bag(sessions):
     assert digest(output) == first_digest  # deterministic
 
 
-@pytest.mark.parametrize('target_type', turtlesim.TARGET_TYPES[1:])
+@pytest.mark.parametrize('target_type', chase_recording.TARGET_TYPES[1:])
 def test_any_target_type_with_a_position(tmp_path, target_type):
     bag_path = generate(tmp_path, 'mouse', 6, '--target-type', target_type)
     result = run_script(bag_path, '/mouse/pose')
@@ -241,11 +241,11 @@ def test_committed_processed_bags_are_up_to_date(tmp_path):
         text = mk.read()
     seed = re.search(r'^CHASE_SEED := (\d+)$', text, re.M).group(1)
     duration = re.search(r'^CHASE_DURATION := (\d+)$', text, re.M).group(1)
-    for kind in turtlesim.SESSION_KINDS:
+    for kind in chase_recording.SESSION_KINDS:
         raw = subprocess.run([PYTHON, GENERATOR, '--kind', kind, '--seed', seed, '--duration',
                               duration, '--out-dir', str(tmp_path)], stdout=subprocess.PIPE,
                              check=True, universal_newlines=True).stdout.strip()
-        assert run_script(raw, turtlesim.TARGET_TOPICS[kind]).returncode == 0
+        assert run_script(raw, chase_recording.TARGET_TOPICS[kind]).returncode == 0
         name = os.path.basename(raw)[:-4] + '_processed.bag'
         committed = os.path.join(REPO, 'bags', name)
         assert os.path.exists(committed), 'run make chase-bags'
@@ -280,7 +280,7 @@ def write_bag(path, messages):
 
 
 def chaser_pose(x, y):
-    return turtlesim.pose_class()(x=x, y=y)
+    return chase_recording.pose_class()(x=x, y=y)
 
 
 def prepared_output(path):
@@ -400,7 +400,7 @@ def test_target_type_with_a_broken_definition(tmp_path):
     with rosbag.Bag(bag_path, 'w') as bag:
         bag.write('/turtle1/pose', chaser_pose(1, 1), genpy.Time(100))
         bag.write('/target', chaser_pose(2, 2), genpy.Time(101), connection_header={
-            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': turtlesim.POSE_MD5SUM,
+            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': chase_recording.POSE_MD5SUM,
             'message_definition': 'this is no message definition'})
     output = prepared_output(bag_path)
     assert_one_line_error(run_script(bag_path, '/target'),

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from lab3_0036465831 import raycast
-from lab3_0036465831.scan_geometry import beam_angles
+from lab3_0036465831.standins.fer import raycast
+from lab3_0036465831.core.scan_geometry import beam_angles
 
 ANGLE_MIN = -3.0 * math.pi / 4.0
 INCREMENT = math.radians(0.25)

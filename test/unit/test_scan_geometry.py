@@ -1,4 +1,4 @@
-"""Unit tests of lab3_0036465831.scan_geometry: angles, the beam rule, the projection."""
+"""Unit tests of lab3_0036465831.core.scan_geometry: angles, the beam rule, the projection."""
 import math
 
 import numpy as np
@@ -7,7 +7,7 @@ from laser_geometry import LaserProjection
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import LaserScan
 
-from lab3_0036465831.scan_geometry import ScanProjector, beam_angles, valid_beams
+from lab3_0036465831.core.scan_geometry import ScanProjector, beam_angles, valid_beams
 
 INF = float('inf')
 NAN = float('nan')

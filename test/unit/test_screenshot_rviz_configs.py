@@ -12,8 +12,8 @@ sys.path.insert(0, os.path.join(TOP, 'tools'))
 
 import screenshot  # noqa: E402
 from script_constants import script_constant  # noqa: E402
-from lab3_0036465831.floorplan import ground_floor  # noqa: E402
-from lab3_0036465831.stage_world import load_world  # noqa: E402
+from lab3_0036465831.standins.fer.floorplan import ground_floor  # noqa: E402
+from lab3_0036465831.standins.stage.world import load_world  # noqa: E402
 
 CONFIGS = {
     # config: (fixed frame, scan topic, TF frames shown, screenshot)

@@ -7,9 +7,9 @@ import os
 import numpy as np
 import pytest
 
-from lab3_0036465831.bagio import open_bag
-from lab3_0036465831.sim_core import OccupancyGrid, compose
-from lab3_0036465831.stage_world import Pose2D, load_world
+from lab3_0036465831.ros_io.bagio import open_bag
+from lab3_0036465831.standins.stage.sim import OccupancyGrid, compose
+from lab3_0036465831.standins.stage.world import Pose2D, load_world
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BAGS = sorted(glob.glob(os.path.join(REPO, 'bags', 'stage_exploration_*.bag')))

@@ -6,10 +6,10 @@ import sys
 import numpy as np
 import pytest
 
-from lab3_0036465831.raycast import cast_scans
-from lab3_0036465831.sim_core import (OccupancyGrid, StageSimulation, compose,
-                                      integrate_diff_drive, relative)
-from lab3_0036465831.stage_world import Pose2D, load_world
+from lab3_0036465831.standins.fer.raycast import cast_scans
+from lab3_0036465831.standins.stage.sim import (OccupancyGrid, StageSimulation, compose,
+                                                integrate_diff_drive, relative)
+from lab3_0036465831.standins.stage.world import Pose2D, load_world
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import stage_testworld  # noqa: E402

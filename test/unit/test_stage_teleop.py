@@ -1,8 +1,8 @@
 """Tests of the teleop_twist_keyboard key logic used by scripts/teleop_keyboard.py."""
 import pytest
 
-from lab3_0036465831.teleop import (QUIT_KEY, TeleopState, handle_key, speeds_line,
-                                    twist_components)
+from lab3_0036465831.standins.stage.teleop import (QUIT_KEY, TeleopState, handle_key, speeds_line,
+                                                   twist_components)
 
 START = TeleopState(0.5, 1.0)
 

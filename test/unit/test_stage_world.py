@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.stage_world import load_bitmap, load_world
+from lab3_0036465831.standins.stage.world import load_bitmap, load_world
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import stage_testworld  # noqa: E402

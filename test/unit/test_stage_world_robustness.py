@@ -5,7 +5,7 @@ import os
 import pytest
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.stage_world import load_world, world_argument
+from lab3_0036465831.standins.stage.world import load_world, world_argument
 
 # As in Stage's worlds/pioneer.inc and worlds/sick.inc: bodies drawn with block( ... ),
 # the ranger's sensor with its own pose.

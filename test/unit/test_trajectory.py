@@ -1,9 +1,9 @@
-"""Tests of lab3_0036465831.trajectory: what a pose lookup does to the trajectory."""
+"""Tests of lab3_0036465831.core.trajectory: what a pose lookup does to the trajectory."""
 import pytest
 import rospy
 
-from lab3_0036465831.trajectory import (PATH_PUBLISH_EVERY, TrajectoryStep, path_publish_due,
-                                        plan_trajectory_step)
+from lab3_0036465831.core.trajectory import (PATH_PUBLISH_EVERY, TrajectoryStep, path_publish_due,
+                                             plan_trajectory_step)
 
 EARLY = rospy.Time(100, 0)
 LATE = rospy.Time(100, 500000000)

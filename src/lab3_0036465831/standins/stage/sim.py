@@ -22,8 +22,8 @@ from typing import NamedTuple, Tuple
 
 import numpy as np
 
-from lab3_0036465831.scan_geometry import beam_angles
-from lab3_0036465831.stage_world import Pose2D, World
+from lab3_0036465831.core.scan_geometry import beam_angles
+from lab3_0036465831.standins.stage.world import Pose2D, World
 
 WATCHDOG = 0.2  # seconds of sim time a cmd_vel lasts (stage_ros)
 _COARSE_CELL = 0.1  # metres: cell size of the distance map used to jump through free space

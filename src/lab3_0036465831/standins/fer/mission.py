@@ -18,9 +18,9 @@ from typing import Dict, Iterator, NamedTuple, Tuple
 
 import numpy as np
 
-from lab3_0036465831 import raycast
-from lab3_0036465831.floorplan import GLASS, FloorPlan
-from lab3_0036465831.scan_geometry import beam_angles
+from lab3_0036465831.standins.fer import raycast
+from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
+from lab3_0036465831.core.scan_geometry import beam_angles
 
 FIXED_FRAME = 'map'
 BASE_FRAME = 'base_link'

@@ -15,8 +15,8 @@ from typing import List, NamedTuple, Optional, Tuple
 import numpy as np
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.sim_core import OccupancyGrid, normalize_angle
-from lab3_0036465831.stage_world import Pose2D, World
+from lab3_0036465831.standins.stage.sim import OccupancyGrid, normalize_angle
+from lab3_0036465831.standins.stage.world import Pose2D, World
 
 PLAN_CELL = 0.1        # metres: cell size of the planning grid
 _SQRT2 = math.sqrt(2.0)

@@ -22,14 +22,14 @@ from typing import Iterator, NamedTuple, Optional
 
 import numpy as np
 
-from lab3_0036465831 import fer_bag
+from lab3_0036465831.standins.fer import mission
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.frames import canonical_topic
+from lab3_0036465831.ros_io.frames import canonical_topic
 
 CALLERIDS = {
-    fer_bag.TF_TOPIC: '/carmen_log_player',
-    fer_bag.TF_STATIC_TOPIC: '/carmen_log_player',
-    fer_bag.SCAN_TOPIC: '/carmen_log_player',
+    mission.TF_TOPIC: '/carmen_log_player',
+    mission.TF_STATIC_TOPIC: '/carmen_log_player',
+    mission.SCAN_TOPIC: '/carmen_log_player',
 }
 EPOCH_THRESHOLD = 1.0e8
 EPOCH_SHIFT = 1.0e9
@@ -153,7 +153,7 @@ def to_bag_time(times: np.ndarray) -> np.ndarray:
 
 def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
               angle_min: float = -math.pi / 2.0, angle_increment: Optional[float] = None,
-              topic: str = fer_bag.SCAN_TOPIC) -> dict:
+              topic: str = mission.SCAN_TOPIC) -> dict:
     """Write the log into an open ``rosbag.Bag`` with the FER bag's structure.
 
     Args:
@@ -176,7 +176,7 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
 
     # As a recorder names it: a topic given as 'base_scan' is played as /base_scan.
     topic = canonical_topic(topic)
-    if topic in (fer_bag.TF_TOPIC, fer_bag.TF_STATIC_TOPIC, '/'):
+    if topic in (mission.TF_TOPIC, mission.TF_STATIC_TOPIC, '/'):
         raise Lab3Error('%s cannot be the LaserScan topic' % topic)
     beam_count = log.ranges.shape[1]
     if angle_increment is None:
@@ -191,30 +191,30 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
         no_return = (log.ranges >= max_range) | (log.ranges <= 0.0)
     ranges = np.where(no_return, 0.0, log.ranges).astype(np.float32)
     headers = {
-        fer_bag.TF_STATIC_TOPIC: fer_bag.connection_header(
-            fer_bag.TF_STATIC_TOPIC, TFMessage, CALLERIDS[fer_bag.TF_STATIC_TOPIC], True),
-        fer_bag.TF_TOPIC: fer_bag.connection_header(
-            fer_bag.TF_TOPIC, TFMessage, CALLERIDS[fer_bag.TF_TOPIC]),
-        topic: fer_bag.connection_header(topic, LaserScan, CALLERIDS[fer_bag.SCAN_TOPIC]),
+        mission.TF_STATIC_TOPIC: mission.connection_header(
+            mission.TF_STATIC_TOPIC, TFMessage, CALLERIDS[mission.TF_STATIC_TOPIC], True),
+        mission.TF_TOPIC: mission.connection_header(
+            mission.TF_TOPIC, TFMessage, CALLERIDS[mission.TF_TOPIC]),
+        topic: mission.connection_header(topic, LaserScan, CALLERIDS[mission.SCAN_TOPIC]),
     }
     times = to_bag_time(log.times)
     scan_period = float(np.median(np.diff(times))) if times.size > 1 else 0.0
     start = rospy.Time.from_sec(float(times[0]))
-    static = TFMessage([fer_bag.planar_transform(start, fer_bag.BASE_FRAME,
-                                                 fer_bag.LASER_FRAME, 0.0, 0.0, 0.0, 0.0)])
-    bag.write(fer_bag.TF_STATIC_TOPIC, static, start,
-              connection_header=headers[fer_bag.TF_STATIC_TOPIC])
+    static = TFMessage([mission.planar_transform(start, mission.BASE_FRAME,
+                                                 mission.LASER_FRAME, 0.0, 0.0, 0.0, 0.0)])
+    bag.write(mission.TF_STATIC_TOPIC, static, start,
+              connection_header=headers[mission.TF_STATIC_TOPIC])
     for index, seconds in enumerate(times):
         stamp = rospy.Time.from_sec(float(seconds))
         x, y, theta = log.poses[index]
-        pose = fer_bag.planar_transform(stamp, fer_bag.FIXED_FRAME, fer_bag.BASE_FRAME,
+        pose = mission.planar_transform(stamp, mission.FIXED_FRAME, mission.BASE_FRAME,
                                         float(x), float(y), 0.0, float(theta))
-        bag.write(fer_bag.TF_TOPIC, TFMessage([pose]), stamp,
-                  connection_header=headers[fer_bag.TF_TOPIC])
+        bag.write(mission.TF_TOPIC, TFMessage([pose]), stamp,
+                  connection_header=headers[mission.TF_TOPIC])
         scan = LaserScan()
         scan.header.seq = index
         scan.header.stamp = stamp
-        scan.header.frame_id = fer_bag.LASER_FRAME
+        scan.header.frame_id = mission.LASER_FRAME
         scan.angle_min = angle_min
         scan.angle_max = angle_min + (beam_count - 1) * angle_increment
         scan.angle_increment = angle_increment

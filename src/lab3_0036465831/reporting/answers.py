@@ -16,8 +16,8 @@ import re
 from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.frames import canonical_topic, normalize_frame_id
-from lab3_0036465831.planar import yaw_from_quaternion
+from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
+from lab3_0036465831.core.planar import yaw_from_quaternion
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
 TF_TOPICS = ('/tf', '/tf_static')
@@ -301,7 +301,7 @@ def _still_seconds(poses: Sequence[tuple], start: float) -> float:
 
 def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> BagFacts:
     """Open a bag file and read its facts (see :func:`analyse_bag`)."""
-    from lab3_0036465831.bagio import open_bag
+    from lab3_0036465831.ros_io.bagio import open_bag
 
     with open_bag(path) as bag:
         return analyse_bag(bag, os.path.basename(path), count, scan_topic)

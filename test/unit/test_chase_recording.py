@@ -1,4 +1,4 @@
-"""Unit tests of the turtlesim and Lab 2 chaser simulation (lab3_0036465831.turtlesim)."""
+"""The turtlesim and Lab 2 chaser simulation behind the chase recordings."""
 import math
 import os
 import re
@@ -8,16 +8,17 @@ import pytest
 import rosbag
 from rosgraph_msgs.msg import Log
 
-from lab3_0036465831 import chase, turtlesim
+from lab3_0036465831.core import chase
+from lab3_0036465831.standins import chase_recording
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 REAL_BAG = os.path.abspath(os.path.join(REPO, '..', 'shared', 'data', 'real',
                                         'turtle_tf_chase_2014-03-31.bag'))
-DT = turtlesim.UPDATE_PERIOD
+DT = chase_recording.UPDATE_PERIOD
 
 
 def test_pose_type_is_the_real_turtlesim_pose():
-    pose = turtlesim.pose_class()
+    pose = chase_recording.pose_class()
     assert pose._type == 'turtlesim/Pose'
     assert pose._md5sum == '863b248d5016ca62ea2e895ae5265cf9'
     assert list(pose.__slots__) == ['x', 'y', 'theta', 'linear_velocity', 'angular_velocity']
@@ -30,19 +31,19 @@ def test_pose_definition_and_rate_match_a_real_turtlesim_recording():
     with rosbag.Bag(REAL_BAG) as bag:
         (connection,) = [c for c in bag._connections.values() if c.topic == '/turtle1/pose']
         times = [t.to_nsec() for _, _, t in bag.read_messages(topics=['/turtle1/pose'])]
-    assert connection.msg_def == turtlesim.POSE_DEFINITION
-    assert connection.md5sum == turtlesim.pose_class()._md5sum
+    assert connection.msg_def == chase_recording.POSE_DEFINITION
+    assert connection.md5sum == chase_recording.pose_class()._md5sum
     assert (times[-1] - times[0]) / (len(times) - 1) * 1e-9 == pytest.approx(DT, rel=1e-3)
 
 
 def test_world_and_spawn_point_are_turtlesims():
-    assert turtlesim.WORLD_SIZE == pytest.approx(11.088889, abs=1e-6)
-    assert turtlesim.SPAWN_POSITION == pytest.approx((5.544445, 5.544445), abs=1e-6)
+    assert chase_recording.WORLD_SIZE == pytest.approx(11.088889, abs=1e-6)
+    assert chase_recording.SPAWN_POSITION == pytest.approx((5.544445, 5.544445), abs=1e-6)
     assert 1.0 / DT == pytest.approx(62.5)
 
 
 def test_turtle_moves_straight_at_its_speed():
-    turtle = turtlesim.Turtle(1.0, 2.0, 0.0)
+    turtle = chase_recording.Turtle(1.0, 2.0, 0.0)
     turtle.command(1.0, 0.0, 0.0)
     for step in range(10):
         turtle.update(step * DT, DT)
@@ -51,7 +52,7 @@ def test_turtle_moves_straight_at_its_speed():
 
 def test_turtle_turns_before_it_moves():
     # turtlesim's update: theta += w dt first, then x += cos(theta) v dt.
-    turtle = turtlesim.Turtle(5.0, 5.0, 0.0)
+    turtle = chase_recording.Turtle(5.0, 5.0, 0.0)
     turtle.command(2.0, 1.5, 0.0)
     turtle.update(0.0, DT)
     theta = 1.5 * DT
@@ -61,24 +62,24 @@ def test_turtle_turns_before_it_moves():
 
 
 def test_turtle_keeps_theta_in_minus_pi_to_pi():
-    turtle = turtlesim.Turtle(5.0, 5.0, 3.1)
+    turtle = chase_recording.Turtle(5.0, 5.0, 3.1)
     turtle.command(0.0, 10.0, 0.0)
     turtle.update(0.0, DT)
     assert turtle.theta == pytest.approx(3.1 + 0.16 - 2 * math.pi)
 
 
 def test_turtle_clamps_at_the_wall_and_says_so():
-    turtle = turtlesim.Turtle(11.0, 0.01, -math.pi / 4)
+    turtle = chase_recording.Turtle(11.0, 0.01, -math.pi / 4)
     turtle.command(10.0, 0.0, 0.0)
     assert turtle.update(0.0, DT) is True
-    assert turtle.x == pytest.approx(min(11.0 + 0.16 / math.sqrt(2), turtlesim.WORLD_SIZE))
+    assert turtle.x == pytest.approx(min(11.0 + 0.16 / math.sqrt(2), chase_recording.WORLD_SIZE))
     assert turtle.y == 0.0
-    inside = turtlesim.Turtle(5.0, 5.0, 0.0)
+    inside = chase_recording.Turtle(5.0, 5.0, 0.0)
     assert inside.update(0.0, DT) is False
 
 
 def test_turtle_stops_one_second_after_the_last_command():
-    turtle = turtlesim.Turtle(1.0, 1.0, 0.0)
+    turtle = chase_recording.Turtle(1.0, 1.0, 0.0)
     turtle.command(1.0, 0.0, 0.0)
     turtle.update(0.99, DT)
     assert turtle.linear == 1.0
@@ -90,44 +91,44 @@ def test_turtle_stops_one_second_after_the_last_command():
 
 
 def test_pose_bytes_are_a_turtlesim_pose():
-    turtle = turtlesim.Turtle(1.25, 2.5, 0.5)
+    turtle = chase_recording.Turtle(1.25, 2.5, 0.5)
     turtle.command(-0.75, 0.25, 0.0)
-    pose = turtlesim.pose_class()().deserialize(turtle.pose_bytes())
+    pose = chase_recording.pose_class()().deserialize(turtle.pose_bytes())
     assert (pose.x, pose.y, pose.theta, pose.linear_velocity, pose.angular_velocity) == \
         pytest.approx((1.25, 2.5, 0.5, 0.75, 0.25))
 
 
 def test_chaser_drives_straight_at_a_target_ahead():
-    linear, angular = turtlesim.chaser_command((1.0, 1.0, 0.0), (2.5, 1.0))
-    assert linear == pytest.approx(turtlesim.CHASER_LINEAR_GAIN * 1.5)
+    linear, angular = chase_recording.chaser_command((1.0, 1.0, 0.0), (2.5, 1.0))
+    assert linear == pytest.approx(chase_recording.CHASER_LINEAR_GAIN * 1.5)
     assert angular == pytest.approx(0.0)
 
 
 def test_chaser_turns_towards_a_target_to_its_left_with_limits():
-    linear, angular = turtlesim.chaser_command((1.0, 1.0, 0.0), (1.0, 9.0))
-    assert linear == turtlesim.CHASER_MAX_LINEAR
-    assert angular == turtlesim.CHASER_MAX_ANGULAR
-    _, small = turtlesim.chaser_command((0.0, 0.0, 0.0), (1.0, 0.1))
-    assert small == pytest.approx(turtlesim.CHASER_ANGULAR_GAIN * math.atan2(0.1, 1.0))
+    linear, angular = chase_recording.chaser_command((1.0, 1.0, 0.0), (1.0, 9.0))
+    assert linear == chase_recording.CHASER_MAX_LINEAR
+    assert angular == chase_recording.CHASER_MAX_ANGULAR
+    _, small = chase_recording.chaser_command((0.0, 0.0, 0.0), (1.0, 0.1))
+    assert small == pytest.approx(chase_recording.CHASER_ANGULAR_GAIN * math.atan2(0.1, 1.0))
 
 
 def test_chaser_stops_on_the_target():
-    assert turtlesim.chaser_command((3.0, 3.0, 1.0), (3.05, 3.0)) == (0.0, 0.0)
+    assert chase_recording.chaser_command((3.0, 3.0, 1.0), (3.05, 3.0)) == (0.0, 0.0)
 
 
 @pytest.mark.parametrize('heading, key', [(0.0, 'i'), (0.5, 'o'), (-0.5, 'u'), (2.0, 'l'),
                                           (-2.0, 'j')])
 def test_teleop_picks_the_key_a_person_would(heading, key):
-    turtle = turtlesim.Turtle(5.0, 5.0, heading)
-    assert turtlesim.teleop_key(turtle, (8.0, 5.0)) == key
+    turtle = chase_recording.Turtle(5.0, 5.0, heading)
+    assert chase_recording.teleop_key(turtle, (8.0, 5.0)) == key
 
 
 def test_bag_names_are_rosbag_record_names_from_the_seed():
-    name = turtlesim.bag_name('mouse', 4)
+    name = chase_recording.bag_name('mouse', 4)
     assert re.fullmatch(r'chase_mouse_\d{4}-\d\d-\d\d-\d\d-\d\d-\d\d\.bag', name)
-    assert turtlesim.bag_name('mouse', 4) == name
-    assert turtlesim.bag_name('mouse', 5) != name
-    assert turtlesim.bag_name('second_turtle', 4).startswith('chase_second_turtle_')
+    assert chase_recording.bag_name('mouse', 4) == name
+    assert chase_recording.bag_name('mouse', 5) != name
+    assert chase_recording.bag_name('second_turtle', 4).startswith('chase_second_turtle_')
 
 
 def test_makefile_names_agree_with_the_generator():
@@ -136,60 +137,61 @@ def test_makefile_names_agree_with_the_generator():
     seed = int(re.search(r'^CHASE_SEED := (\d+)$', text, re.M).group(1))
     for kind, variable in (('second_turtle', 'CHASE_SECOND_TURTLE'), ('mouse', 'CHASE_MOUSE')):
         name = re.search(r'^%s := (\S+)$' % variable, text, re.M).group(1)
-        assert name + '.bag' == turtlesim.bag_name(kind, seed)
+        assert name + '.bag' == chase_recording.bag_name(kind, seed)
 
 
 def records(kind, seed=7, duration=12.0, target_type=None):
-    return list(turtlesim.simulate_chase(kind, seed, duration, target_type))
+    return list(chase_recording.simulate_chase(kind, seed, duration, target_type))
 
 
 def decoded_poses(recorded, topic):
     return [(r.time_ns, struct.unpack('<5f', r.data)) for r in recorded if r.topic == topic]
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_session_is_in_record_order_with_the_recorded_topics(kind):
     recorded = records(kind)
     times = [r.time_ns for r in recorded]
     assert times == sorted(times)
     topics = {r.topic for r in recorded}
     assert {'/turtle1/pose', '/turtle1/cmd_vel', '/rosout',
-            turtlesim.TARGET_TOPICS[kind]} <= topics
-    start = turtlesim.session_start(kind, 7) * 10**9
+            chase_recording.TARGET_TOPICS[kind]} <= topics
+    start = chase_recording.session_start(kind, 7) * 10**9
     assert start <= times[0] and times[-1] < start + 12 * 10**9
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_chaser_pose_is_published_at_62_5_hz_and_stays_in_the_world(kind):
     poses = decoded_poses(records(kind), '/turtle1/pose')
     periods = [(b[0] - a[0]) * 1e-9 for a, b in zip(poses, poses[1:])]
     assert sum(periods) / len(periods) == pytest.approx(DT, rel=1e-3)
     assert max(abs(p - DT) for p in periods) < 0.001
-    assert all(0.0 <= p[1][0] <= turtlesim.WORLD_SIZE and 0.0 <= p[1][1] <= turtlesim.WORLD_SIZE
-               for p in poses)
+    size = chase_recording.WORLD_SIZE
+    assert all(0.0 <= p[1][0] <= size and 0.0 <= p[1][1] <= size for p in poses)
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_chaser_is_still_at_its_spawn_point_until_the_target_appears(kind):
     recorded = records(kind)
-    target_start = next(r.time_ns for r in recorded if r.topic == turtlesim.TARGET_TOPICS[kind])
+    target_topic = chase_recording.TARGET_TOPICS[kind]
+    target_start = next(r.time_ns for r in recorded if r.topic == target_topic)
     poses = decoded_poses(recorded, '/turtle1/pose')
     still = [pose for time_ns, pose in poses if time_ns <= target_start]
     assert len(still) > 62  # more than a second of a still chaser
     assert poses[0][0] < target_start
-    spawn = struct.unpack('<2f', struct.pack('<2f', *turtlesim.SPAWN_POSITION))
+    spawn = struct.unpack('<2f', struct.pack('<2f', *chase_recording.SPAWN_POSITION))
     assert all(pose[:2] == spawn and pose[3] == 0.0 for pose in still)
     assert poses[-1][1][:2] != spawn  # and then it chases
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_chaser_closes_in_on_the_target(kind):
     recorded = records(kind, duration=30.0)
     tracker = chase.ChaseTracker()
-    target_reader = chase.position_reader(turtlesim.pose_class(), 'target')
+    target_reader = chase.position_reader(chase_recording.pose_class(), 'target')
     distances = []
     for r in recorded:
-        if r.topic == turtlesim.TARGET_TOPICS[kind]:
+        if r.topic == chase_recording.TARGET_TOPICS[kind]:
             tracker.add_target(*target_reader(r.data))
         elif r.topic == '/turtle1/pose':
             distances.append(tracker.add_chaser(*target_reader(r.data), r.time_ns)[1])
@@ -198,20 +200,20 @@ def test_chaser_closes_in_on_the_target(kind):
     assert sum(following) / len(following) < 3.0
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_sessions_are_deterministic_in_the_seed(kind):
     assert records(kind, seed=3, duration=4.0) == records(kind, seed=3, duration=4.0)
     assert records(kind, seed=3, duration=4.0) != records(kind, seed=4, duration=4.0)
 
 
-@pytest.mark.parametrize('target_type', turtlesim.TARGET_TYPES)
+@pytest.mark.parametrize('target_type', chase_recording.TARGET_TYPES)
 def test_mouse_target_may_be_any_position_type(target_type):
     recorded = records('mouse', duration=5.0, target_type=target_type)
     reference = records('mouse', duration=5.0)
     targets = [r for r in recorded if r.topic == '/mouse/pose']
     assert targets and all(r.datatype == target_type for r in targets)
     reader = chase.position_reader(targets[0].pytype, '/mouse/pose')
-    expected = chase.position_reader(turtlesim.pose_class(), '/mouse/pose')
+    expected = chase.position_reader(chase_recording.pose_class(), '/mouse/pose')
     positions = [value for r in targets for value in reader(r.data)]
     float32_positions = [value for r in reference if r.topic == '/mouse/pose'
                          for value in expected(r.data)]
@@ -225,7 +227,7 @@ def test_second_turtle_target_must_be_a_turtlesim_pose():
         records('cat')
 
 
-@pytest.mark.parametrize('kind', turtlesim.SESSION_KINDS)
+@pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
 def test_recorder_logs_its_subscriptions_first_and_records_just_those(kind):
     recorded = records(kind)
     logs = [Log().deserialize(r.data) for r in recorded if r.topic == '/rosout']

@@ -12,7 +12,7 @@ import genpy
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.frames import canonical_topic
+from lab3_0036465831.ros_io.frames import canonical_topic
 
 
 def open_bag(path: str, skip_index: bool = False) -> rosbag.Bag:

@@ -1,0 +1,1 @@
+"""ROS message and bag I/O: frame ids, marker building, reading and writing bags."""

@@ -1,0 +1,1 @@
+"""A stageros-compatible simulator: world files, the simulation, autopilot and teleop."""
