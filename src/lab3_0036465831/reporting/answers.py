@@ -18,18 +18,9 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
 from lab3_0036465831.core.planar import yaw_from_quaternion
+from lab3_0036465831.reporting.tf_tree import Edge, TfTree, Transform, read_tf_tree
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
-TF_TOPICS = ('/tf', '/tf_static')
-# A pose counts as unchanged when it moves less than this (metres, radians).
-_STILL_TOLERANCE = 1e-9
-
-
-class Transform(NamedTuple):
-    """A transform's values: translation (x, y, z) and rotation quaternion (x, y, z, w)."""
-
-    translation: Tuple[float, float, float]
-    rotation: Tuple[float, float, float, float]
 
 
 class BagFacts(NamedTuple):
@@ -37,24 +28,17 @@ class BagFacts(NamedTuple):
 
     Attributes:
         bag_name: the bag's file name (as the commands use it).
-        parents: child frame -> parent frame, every edge of the tf tree.
-        static_edges: the (parent, child) edges published on /tf_static.
-        static_transforms: (parent, child) -> the /tf_static transform's values.
+        tree: the bag's tf tree (every edge, static or moving, with its values).
         scan_topic: the LaserScan topic; scan_frame: its messages' frame id.
         angle_mins, angle_increments: the first ``count`` scans' values, in bag order.
         beam_count: beams in the first scan.
         still_seconds: how long the robot frame stays put in the fixed frame at the start.
         duration: the bag's length in seconds.
-        constant_tf_transforms: (parent, child) -> the values of an edge on /tf that never
-            change (tf1-era robots and stageros publish fixed mounts there, not on
-            /tf_static).
         scan_topic_count: how many LaserScan topics the bag has.
     """
 
     bag_name: str
-    parents: Dict[str, str]
-    static_edges: Tuple[Tuple[str, str], ...]
-    static_transforms: Dict[Tuple[str, str], Transform]
+    tree: TfTree
     scan_topic: str
     scan_frame: str
     angle_mins: Tuple[float, ...]
@@ -62,27 +46,27 @@ class BagFacts(NamedTuple):
     beam_count: int
     still_seconds: float
     duration: float
-    constant_tf_transforms: Optional[Dict[Tuple[str, str], Transform]] = None
     scan_topic_count: int = 1
+
+    @property
+    def parents(self) -> Dict[str, str]:
+        """child frame -> parent frame, every edge of the tf tree."""
+        return self.tree.parents
 
     @property
     def frames(self) -> List[str]:
         """Every frame of the laser's tree, root first, then by depth and name."""
-        return [name for name in self._all_frames() if self.chain(name)[0] == self.root]
+        return [name for name in self.tree.all_frames() if self.tree.root_of(name) == self.root]
 
     @property
     def other_frames(self) -> List[str]:
         """Frames of other trees, unconnected to the laser's (a real robot's extras)."""
-        return [name for name in self._all_frames() if self.chain(name)[0] != self.root]
-
-    def _all_frames(self) -> List[str]:
-        names = set(self.parents) | set(self.parents.values())
-        return sorted(names, key=lambda name: (len(self.chain(name)), name))
+        return [name for name in self.tree.all_frames() if self.tree.root_of(name) != self.root]
 
     @property
     def roots(self) -> List[str]:
         """Frames without a parent."""
-        return sorted(set(self.parents.values()) - set(self.parents))
+        return self.tree.roots
 
     @property
     def root(self) -> str:
@@ -98,30 +82,19 @@ class BagFacts(NamedTuple):
     @property
     def leaves(self) -> List[str]:
         """Frames of the laser's tree without children."""
-        tree = set(self.frames)
-        return sorted((set(self.parents) - set(self.parents.values())) & tree)
+        return self.tree.leaves(self.root)
 
     def children(self, frame: str) -> List[str]:
         """The frames whose parent is ``frame``."""
-        return sorted(child for child, parent in self.parents.items() if parent == frame)
+        return self.tree.children(frame)
 
     def chain(self, frame: str) -> List[str]:
         """The frames from the root down to ``frame``."""
-        chain = [frame]
-        while chain[-1] in self.parents:
-            chain.append(self.parents[chain[-1]])
-            if len(chain) > len(self.parents) + 1:
-                raise Lab3Error('%s: the tf tree has a cycle through %s' % (self.bag_name, frame))
-        return chain[::-1]
+        return self.tree.chain(frame)
 
     def fixed_edge(self, parent: str, child: str) -> Optional[Tuple[Transform, str]]:
         """The values and topic of a fixed edge: on /tf_static, or constant on /tf; else None."""
-        if (parent, child) in self.static_transforms:
-            return self.static_transforms[(parent, child)], '/tf_static'
-        constant = self.constant_tf_transforms or {}
-        if (parent, child) in constant:
-            return constant[(parent, child)], '/tf'
-        return None
+        return self.tree.fixed_edge(parent, child)
 
     def _rigid_chain(self) -> List[str]:
         """The frames rigidly attached to the laser, from the top one down to its parent.
@@ -189,20 +162,6 @@ def package_name(package_xml: str) -> str:
     return match.group(1)
 
 
-def _transform_values(transform) -> Transform:
-    translation = transform.translation
-    rotation = transform.rotation
-    return Transform((translation.x, translation.y, translation.z),
-                     (rotation.x, rotation.y, rotation.z, rotation.w))
-
-
-def _constant_transforms(poses: Dict[Tuple[str, str], List[tuple]]
-                         ) -> Dict[Tuple[str, str], Transform]:
-    """Return the edges whose transform has the same values in every message."""
-    return {edge: values[0][1] for edge, values in poses.items()
-            if all(value == values[0][1] for _, value in values)}
-
-
 def _scan_topics(topics: dict) -> List[str]:
     return sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
 
@@ -244,24 +203,7 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     if topics[scan_topic].message_count < count:
         raise Lab3Error('%s has only %d messages on %s, fewer than j = %d'
                         % (bag_name, topics[scan_topic].message_count, scan_topic, count))
-    tf_topics = [topic for topic in TF_TOPICS if topic in topics]
-    if not tf_topics:
-        raise Lab3Error('%s has no /tf or /tf_static' % bag_name)
-    parents: Dict[str, str] = {}
-    static_edges = set()
-    static_transforms: Dict[Tuple[str, str], Transform] = {}
-    dynamic_poses: Dict[Tuple[str, str], List[tuple]] = {}
-    for topic, message, _ in bag.read_messages(topics=tf_topics):
-        for transform in message.transforms:
-            edge = (normalize_frame_id(transform.header.frame_id),
-                    normalize_frame_id(transform.child_frame_id))
-            parents[edge[1]] = edge[0]
-            if topic == '/tf_static':
-                static_edges.add(edge)
-                static_transforms[edge] = _transform_values(transform.transform)
-            else:
-                dynamic_poses.setdefault(edge, []).append(
-                    (transform.header.stamp.to_sec(), _transform_values(transform.transform)))
+    tree = read_tf_tree(bag, bag_name)
     angle_mins = []
     angle_increments = []
     scan_frame = None
@@ -275,28 +217,24 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
         angle_increments.append(scan.angle_increment)
         if len(angle_mins) == count:
             break
-    facts = BagFacts(bag_name, parents, tuple(sorted(static_edges)), static_transforms,
-                     scan_topic, scan_frame, tuple(angle_mins), tuple(angle_increments),
-                     beam_count, 0.0, bag.get_end_time() - bag.get_start_time(),
-                     _constant_transforms(dynamic_poses), len(_scan_topics(topics)))
+    facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
+                     tuple(angle_increments), beam_count, 0.0,
+                     bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)))
     # The edge above the laser's rigid chain is the one that moves the robot.
-    robot_edge = (facts.parents.get(facts.moving_frame), facts.moving_frame)
-    still = _still_seconds(dynamic_poses.get(robot_edge, []), bag.get_start_time())
+    still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())
     return facts._replace(still_seconds=still)
 
 
-def _still_seconds(poses: Sequence[tuple], start: float) -> float:
-    """Seconds from the bag's start to the first pose that differs from the first pose."""
-    if not poses:
+def _still_seconds(edge: Optional[Edge], start: float) -> float:
+    """Seconds from the bag's start to the first transform of ``edge`` unlike its first.
+
+    0 for no edge or a static one; up to its last transform when it never changes.
+    """
+    if edge is None or edge.static or edge.count == 0:
         return 0.0
-    first = poses[0][1]
-    before = first.translation + first.rotation
-    for stamp, pose in poses:
-        now = pose.translation + pose.rotation
-        moved = max(abs(a - b) for a, b in zip(before, now))
-        if moved > _STILL_TOLERANCE:
-            return stamp - start
-    return poses[-1][0] - start
+    if edge.first_change is None:
+        return edge.last_stamp - start
+    return edge.first_change - start
 
 
 def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> BagFacts:
@@ -564,8 +502,8 @@ def stage_conventions() -> BagFacts:
     """
     parents = {'base_footprint': 'odom', 'base_link': 'base_footprint',
                'base_laser_link': 'base_link'}
-    return BagFacts('stage', parents, (), {}, 'base_scan', 'base_laser_link', (), (), 0,
-                    0.0, 0.0)
+    return BagFacts('stage', TfTree.from_parents('stage', parents), 'base_scan',
+                    'base_laser_link', (), (), 0, 0.0, 0.0)
 
 
 def find_stage_bag(folder: str) -> Optional[str]:
