@@ -34,6 +34,8 @@
   <exec_depend>rviz</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pil</exec_depend>
+  <exec_depend>graphviz</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>laser_geometry</test_depend>
   <test_depend>rostest</test_depend>

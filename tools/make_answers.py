@@ -14,10 +14,14 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.reporting import answers
+from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.reporting.output_file import atomic_output
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+# The pictures of the two tf trees beside the sheet (make tf-trees draws them).
+FER_PICTURE = 'tf_tree_fer.png'
+STAGE_PICTURE = 'tf_tree_stage.png'
 
 
 def make(bag_path: str, output: str, jmbag: str = None, stage_bag: str = None,
@@ -30,29 +34,24 @@ def make(bag_path: str, output: str, jmbag: str = None, stage_bag: str = None,
     if jmbag is None:
         jmbag = answers.jmbag_from_package(package)
     j = answers.j_of(jmbag)
-    fer = answers.read_bag_facts(bag_path, j, scan_topic)
+    fer = bag_facts.read_bag_facts(bag_path, j, scan_topic)
     # The sheet names the recording's folder, not its dated name: re-recording the same
     # Stage setup leaves the sheet as it is.
     source = '`%s`' % os.path.basename(stage_bag) if stage_bag else None
     if stage_bag is None:
-        stage_bag = answers.find_stage_bag(os.path.join(TOP, 'bags'))
+        stage_bag = bag_facts.find_stage_bag(os.path.join(TOP, 'bags'))
         source = 'the stage_exploration bag in `bags/`'
+    stage_picture = STAGE_PICTURE
     if stage_bag is None:
-        stage = answers.stage_conventions()
+        stage = bag_facts.stage_conventions()
         source = "stage_ros's conventions (there is no stage_exploration bag yet)"
+        stage_picture = None
     else:
-        stage = answers.read_bag_facts(stage_bag, 1)
-    text = answers.render(package, jmbag, fer, stage, source)
-    directory = os.path.dirname(os.path.abspath(output))
-    if not os.path.isdir(directory):
-        raise Lab3Error('output directory does not exist: %s' % directory)
-    tmp_path = output + '.tmp'
-    try:
+        stage = bag_facts.read_bag_facts(stage_bag, 1)
+    text = answers.render(package, jmbag, fer, stage, source, FER_PICTURE, stage_picture)
+    with atomic_output(output) as tmp_path:
         with open(tmp_path, 'w', encoding='utf-8') as stream:
             stream.write(text)
-        os.replace(tmp_path, output)
-    except OSError as err:
-        raise Lab3Error('cannot write %s: %s' % (output, err.strerror)) from err
     return text
 
 

@@ -10,7 +10,7 @@ import rospy
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.reporting import answers
+from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.standins.fer.mission import planar_transform
 
@@ -119,6 +119,15 @@ def test_sheet_of_a_different_robot_bag(tmp_path):
             '_accumulate_points:=true _accumulate_every_n:=1') in text
     assert 'rosbag record -o stage_exploration /tf /base_scan' in text
     assert 'the Stage answers from `stage_exploration_1.bag`' in text
+    # Task 2 a): the picture of the tree, the script that draws it, its edges.
+    assert '\n![The tf tree of robot.bag](tf_tree_fer.png)\n' in text
+    assert 'bag_tf_tree.py robot.bag -o tf_tree_fer.png\n' in text
+    # 200 transforms 0.05 s apart, all within tf2's 10 s: 200 over 9.95 s.
+    assert ('| `world -> robot` | `no recorded authority` | %.3f Hz | 9.950 s | 200 |'
+            % (200 / 9.95)) in text
+    assert ('| `robot -> lidar` | `no recorded authority` | static (`/tf_static`) | - | 1 |'
+            in text)
+    assert '![The tf tree of the Stage recording](tf_tree_stage.png)' in text
 
 
 @pytest.fixture(scope='module')
@@ -203,4 +212,4 @@ def test_bag_without_tf_is_refused(tmp_path):
             stamp = rospy.Time.from_sec(1.0 + index)
             bag.write('/scan', _scan(stamp, 'laser', -1.0, 0.01), stamp)
     with pytest.raises(Lab3Error, match='no /tf'):
-        answers.read_bag_facts(path, 2)
+        bag_facts.read_bag_facts(path, 2)

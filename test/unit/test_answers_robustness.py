@@ -13,7 +13,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.reporting import answers
+from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
@@ -110,7 +110,7 @@ def _tf2_mount():
 def test_tf1_era_bag_with_a_long_chain(tmp_path, compression):
     path = str(tmp_path / 'old_robot.bag')
     _tf1_bag(path, compression)
-    facts = answers.read_bag_facts(path, 131)
+    facts = bag_facts.read_bag_facts(path, 131)
     assert facts.scan_frame == 'base_laser'  # the header's '/base_laser'
     assert facts.root == 'map'
     assert facts.robot_frame == 'base_link'
@@ -241,6 +241,6 @@ def test_scan_topic_named_either_way(tmp_path):
             bag.write('front_scan', _scan(START + 0.1 * tick, 'laser'), stamp)
             bag.write('/rear_scan', _scan(START + 0.1 * tick, 'laser'), stamp)
     for given in ('front_scan', '/front_scan'):
-        facts = answers.read_bag_facts(path, 131, given)
+        facts = bag_facts.read_bag_facts(path, 131, given)
         assert facts.scan_topic == 'front_scan'
-    assert answers.read_bag_facts(path, 131, 'rear_scan').scan_topic == '/rear_scan'
+    assert bag_facts.read_bag_facts(path, 131, 'rear_scan').scan_topic == '/rear_scan'

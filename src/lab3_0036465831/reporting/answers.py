@@ -1,138 +1,20 @@
 """The answer sheet: the written answers of Tasks 2-4, computed from the bags.
 
-:func:`analyse_bag` reads what the questions ask about (the tf tree, the fixed base-to-laser
+:func:`render` writes the answers from the facts of the bags
+(:mod:`~lab3_0036465831.reporting.bag_facts`: the tf tree, the fixed base-to-laser
 transform, the laser scan topic, its frame id and beam geometry, how long the robot stands
-still) and :func:`render` writes the answers, every value and command line built from those
-facts and the JMBAG, nothing typed in.
-
-The robot frame is the parent of the scan's frame (the laser is mounted on the robot base);
-the fixed (world) frame is the root of the tf tree. The same rules read a Stage recording.
+still) and the JMBAG: every value and command line built from those, nothing typed in.
 """
 from __future__ import annotations
 
 import math
-import os
 import re
-from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
 from lab3_0036465831.core.planar import yaw_from_quaternion
-from lab3_0036465831.reporting.tf_tree import Edge, TfTree, Transform, read_tf_tree
-
-SCAN_TYPE = 'sensor_msgs/LaserScan'
-
-
-class BagFacts(NamedTuple):
-    """What the answer sheet needs from a bag.
-
-    Attributes:
-        bag_name: the bag's file name (as the commands use it).
-        tree: the bag's tf tree (every edge, static or moving, with its values).
-        scan_topic: the LaserScan topic; scan_frame: its messages' frame id.
-        angle_mins, angle_increments: the first ``count`` scans' values, in bag order.
-        beam_count: beams in the first scan.
-        still_seconds: how long the robot frame stays put in the fixed frame at the start.
-        duration: the bag's length in seconds.
-        scan_topic_count: how many LaserScan topics the bag has.
-    """
-
-    bag_name: str
-    tree: TfTree
-    scan_topic: str
-    scan_frame: str
-    angle_mins: Tuple[float, ...]
-    angle_increments: Tuple[float, ...]
-    beam_count: int
-    still_seconds: float
-    duration: float
-    scan_topic_count: int = 1
-
-    @property
-    def parents(self) -> Dict[str, str]:
-        """child frame -> parent frame, every edge of the tf tree."""
-        return self.tree.parents
-
-    @property
-    def frames(self) -> List[str]:
-        """Every frame of the laser's tree, root first, then by depth and name."""
-        return [name for name in self.tree.all_frames() if self.tree.root_of(name) == self.root]
-
-    @property
-    def other_frames(self) -> List[str]:
-        """Frames of other trees, unconnected to the laser's (a real robot's extras)."""
-        return [name for name in self.tree.all_frames() if self.tree.root_of(name) != self.root]
-
-    @property
-    def roots(self) -> List[str]:
-        """Frames without a parent."""
-        return self.tree.roots
-
-    @property
-    def root(self) -> str:
-        """The world frame: the root of the tree, the laser's tree when there are several."""
-        roots = self.roots
-        if len(roots) == 1:
-            return roots[0]
-        if self.scan_frame in self.parents:
-            return self.chain(self.scan_frame)[0]
-        raise Lab3Error('%s: the tf tree has %d roots (%s), and the scan frame %s is in none'
-                        % (self.bag_name, len(roots), ', '.join(roots), self.scan_frame))
-
-    @property
-    def leaves(self) -> List[str]:
-        """Frames of the laser's tree without children."""
-        return self.tree.leaves(self.root)
-
-    def children(self, frame: str) -> List[str]:
-        """The frames whose parent is ``frame``."""
-        return self.tree.children(frame)
-
-    def chain(self, frame: str) -> List[str]:
-        """The frames from the root down to ``frame``."""
-        return self.tree.chain(frame)
-
-    def fixed_edge(self, parent: str, child: str) -> Optional[Tuple[Transform, str]]:
-        """The values and topic of a fixed edge: on /tf_static, or constant on /tf; else None."""
-        return self.tree.fixed_edge(parent, child)
-
-    def _rigid_chain(self) -> List[str]:
-        """The frames rigidly attached to the laser, from the top one down to its parent.
-
-        The laser's parent always counts (the laser is mounted on the robot); above it, a
-        frame counts while its edge is fixed and its parent is not the root (the world).
-        """
-        if self.scan_frame not in self.parents:
-            raise Lab3Error('%s: the scan frame %s is not in the tf tree'
-                            % (self.bag_name, self.scan_frame))
-        chain = [self.parents[self.scan_frame]]
-        while (chain[0] in self.parents and self.parents[chain[0]] in self.parents
-               and self.parents[chain[0]] not in chain
-               and self.fixed_edge(self.parents[chain[0]], chain[0]) is not None):
-            chain.insert(0, self.parents[chain[0]])
-        return chain
-
-    @property
-    def moving_frame(self) -> str:
-        """The top of the laser's rigid chain: the child of the edge that moves the robot."""
-        return self._rigid_chain()[0]
-
-    @property
-    def robot_frame(self) -> str:
-        """The robot base frame, rigidly carrying the laser.
-
-        The laser's parent for a laser mounted on the base itself. In a longer rigid chain
-        (base_footprint -> base_link -> laser_mount -> laser), REP 105's ``base_link`` when
-        the chain has it, else the top of the chain.
-        """
-        chain = self._rigid_chain()
-        return 'base_link' if 'base_link' in chain else chain[0]
-
-    def mount_edges(self) -> List[Tuple[str, str]]:
-        """The (parent, child) edges from the robot frame down to the scan frame."""
-        chain = self._rigid_chain() + [self.scan_frame]
-        chain = chain[chain.index(self.robot_frame):]
-        return list(zip(chain[:-1], chain[1:]))
+from lab3_0036465831.reporting.bag_facts import SCAN_TYPE, BagFacts
+from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
 
 
 def jmbag_from_package(name: str) -> str:
@@ -160,89 +42,6 @@ def package_name(package_xml: str) -> str:
     if not match:
         raise Lab3Error('%s has no <name>' % package_xml)
     return match.group(1)
-
-
-def _scan_topics(topics: dict) -> List[str]:
-    return sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
-
-
-def _choose_scan_topic(bag_name: str, topics: dict, scan_topic: Optional[str]) -> str:
-    """Return the LaserScan topic: the one given, else the bag's only one."""
-    scan_topics = _scan_topics(topics)
-    if scan_topic is not None:
-        # Either spelling names a topic: 'scan_rear' is /scan_rear, as the bag may have it.
-        wanted = canonical_topic(scan_topic)
-        matches = [name for name in scan_topics if canonical_topic(name) == wanted]
-        if not matches:
-            raise Lab3Error('%s has no LaserScan topic %s; its LaserScan topics: %s'
-                            % (bag_name, wanted, ', '.join(scan_topics) or 'none'))
-        return matches[0]
-    if len(scan_topics) != 1:
-        raise Lab3Error('%s has %d LaserScan topics (%s); one expected (choose one with '
-                        '--scan-topic)'
-                        % (bag_name, len(scan_topics), ', '.join(scan_topics) or 'none'))
-    return scan_topics[0]
-
-
-def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
-                ) -> BagFacts:
-    """Read the facts of an open ``rosbag.Bag``.
-
-    Args:
-        bag: the open bag.
-        bag_name: its file name, for the commands and messages.
-        count: how many scans' angle_min and angle_increment to read (j).
-        scan_topic: the LaserScan topic to answer about; None: the bag's only one.
-
-    Raises:
-        Lab3Error: no LaserScan topic, more than one (and none chosen), no tf, or fewer
-            than ``count`` scans.
-    """
-    topics = bag.get_type_and_topic_info().topics
-    scan_topic = _choose_scan_topic(bag_name, topics, scan_topic)
-    if topics[scan_topic].message_count < count:
-        raise Lab3Error('%s has only %d messages on %s, fewer than j = %d'
-                        % (bag_name, topics[scan_topic].message_count, scan_topic, count))
-    tree = read_tf_tree(bag, bag_name)
-    angle_mins = []
-    angle_increments = []
-    scan_frame = None
-    beam_count = 0
-    for _, scan, _ in bag.read_messages(topics=[scan_topic]):
-        if scan_frame is None:
-            # tf1-era headers say '/laser' for the tree's 'laser'.
-            scan_frame = normalize_frame_id(scan.header.frame_id)
-            beam_count = len(scan.ranges)
-        angle_mins.append(scan.angle_min)
-        angle_increments.append(scan.angle_increment)
-        if len(angle_mins) == count:
-            break
-    facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
-                     tuple(angle_increments), beam_count, 0.0,
-                     bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)))
-    # The edge above the laser's rigid chain is the one that moves the robot.
-    still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())
-    return facts._replace(still_seconds=still)
-
-
-def _still_seconds(edge: Optional[Edge], start: float) -> float:
-    """Seconds from the bag's start to the first transform of ``edge`` unlike its first.
-
-    0 for no edge or a static one; up to its last transform when it never changes.
-    """
-    if edge is None or edge.static or edge.count == 0:
-        return 0.0
-    if edge.first_change is None:
-        return edge.last_stamp - start
-    return edge.first_change - start
-
-
-def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> BagFacts:
-    """Open a bag file and read its facts (see :func:`analyse_bag`)."""
-    from lab3_0036465831.ros_io.bagio import open_bag
-
-    with open_bag(path) as bag:
-        return analyse_bag(bag, os.path.basename(path), count, scan_topic)
 
 
 def _number(value: float) -> str:
@@ -305,8 +104,40 @@ def _yaw_degrees(rotation: Sequence[float]) -> float:
     return math.degrees(yaw_from_quaternion(rotation[2], rotation[3]))
 
 
-def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
-           stage_source: str) -> str:
+def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> List[str]:
+    """The picture of a bag's tf tree, how to draw it, and its edges as rqt_tf_tree has them."""
+    lines = []
+    if picture:
+        lines += ['![The tf tree of %s](%s)' % (facts.bag_name, picture), '']
+    lines += [
+        'On ROS Noetic, rqt_tf_tree shows this tree while the bag plays. Debian 12 has no '
+        'rqt_tf_tree; here this package draws the same tree from the bag itself, without '
+        'playing it:',
+        '',
+        '```',
+        'rosrun %s bag_tf_tree.py %s -o %s' % (package, facts.bag_name,
+                                                 picture or 'tf_tree.png'),
+        '```',
+        '',
+        'Its edges, as tf2 holds them once the bag has played to its end (rates over each '
+        "frame's last %g s, the tf2 buffer rqt_tf_tree reads):" % CACHE_SECONDS,
+        '',
+        '| Edge | Broadcaster | Average rate | Buffer length | Transforms in the bag |',
+        '| --- | --- | --- | --- | --- |',
+    ]
+    for frame in facts.frames:
+        edge = facts.tree.edges.get(frame)
+        if edge is None:
+            continue
+        rate, length = (('static (`/tf_static`)', '-') if edge.static else
+                        ('%.3f Hz' % edge.rate, '%.3f s' % edge.buffer_length))
+        lines.append('| `%s -> %s` | `%s` | %s | %s | %d |' % (
+            edge.parent, edge.child, edge.broadcaster, rate, length, edge.count))
+    return lines + ['']
+
+
+def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_source: str,
+           fer_picture: Optional[str] = None, stage_picture: Optional[str] = None) -> str:
     """Return the answer sheet (Markdown).
 
     Args:
@@ -315,6 +146,8 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         fer: the facts of fer-bc-ground-floor.bag.
         stage: the facts of a Stage recording (or of the Stage conventions).
         stage_source: where the Stage facts come from, for the sheet.
+        fer_picture, stage_picture: the pictures of the two tf trees, relative to the
+            sheet; None: no picture.
     """
     j = j_of(jmbag)
     bag = fer.bag_name
@@ -366,6 +199,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         % ', '.join('`%s`' % f for f in fer.other_frames),
     ] if fer.other_frames else []) + [
         '',
+    ] + _tf_tree_words(package, fer, fer_picture) + [
         '### b) The fixed transform between the vehicle base frame and the laser frame',
         '',
         '`%s -> %s`, %s; `rosrun tf tf_echo %s %s` shows it:'
@@ -390,6 +224,10 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         'Stage\'s world frame is `%s` (tf %s); set it as the fixed frame in RViz too.'
         % (stage_root, ' -> '.join('`%s`' % f for f in stage.chain(stage.scan_frame))),
         '',
+    ] + ([
+        '![The tf tree of the Stage recording](%s)' % stage_picture,
+        '',
+    ] if stage_picture else []) + [
         'The simulator and the keyboard teleop, each in its own terminal (with the course\'s '
         'stage_ros: `rosrun stage_ros stageros simple_rps.world` and '
         '`rosrun teleop_twist_keyboard teleop_twist_keyboard.py`; this package brings '
@@ -492,25 +330,3 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts,
         '',
     ]
     return '\n'.join(lines)
-
-
-def stage_conventions() -> BagFacts:
-    """Return the Stage facts stage_ros gives (SPEC_NOTES.md, Stage), for use without a bag.
-
-    stageros publishes ``base_scan`` in ``base_laser_link`` and the tf tree
-    ``odom -> base_footprint -> base_link -> base_laser_link``.
-    """
-    parents = {'base_footprint': 'odom', 'base_link': 'base_footprint',
-               'base_laser_link': 'base_link'}
-    return BagFacts('stage', TfTree.from_parents('stage', parents), 'base_scan',
-                    'base_laser_link', (), (), 0, 0.0, 0.0)
-
-
-def find_stage_bag(folder: str) -> Optional[str]:
-    """Return the newest ``stage_exploration*.bag`` in a folder, or None."""
-    try:
-        names = sorted(name for name in os.listdir(folder)
-                       if name.startswith('stage_exploration') and name.endswith('.bag'))
-    except OSError:
-        return None
-    return os.path.join(folder, names[-1]) if names else None

@@ -23,7 +23,7 @@ from __future__ import annotations
 import bisect
 import math
 import struct
-from typing import Dict, Iterable, List, NamedTuple, Optional, Tuple
+from typing import Dict, List, NamedTuple, Optional, Tuple
 
 import genpy
 
@@ -42,7 +42,7 @@ _NS = 1000000000
 # tf2 divides by at least this span (s): a static frame's "rate" is 1 / 0.0001.
 _MIN_SPAN = 0.0001
 # tf2 refuses a rotation whose squared norm is further than this from 1.
-_QUATERNION_TOLERANCE = 10e-6
+_QUATERNION_TOLERANCE = 0.01
 # Values that differ by less than this (metres, quaternion units) count as the same.
 _SAME_TOLERANCE = 1e-9
 # Compact a frame's stamp list once this many pruned stamps lead it.
@@ -338,8 +338,8 @@ def read_tf_tree(bag, bag_name: str) -> TfTree:
     topics = tf_topics(bag_name, bag.get_type_and_topic_info().topics)
     builder = TfTreeBuilder()
     try:
-        for topic, message, _, header in bag.read_messages(topics=topics,
-                                                            return_connection_header=True):
+        messages = bag.read_messages(topics=topics, return_connection_header=True)
+        for topic, message, _, header in messages:
             static = canonical_topic(topic) == TF_STATIC_TOPIC
             callerid = header.get('callerid') if header else None
             authority = _text(callerid) if callerid else None
@@ -352,12 +352,3 @@ def read_tf_tree(bag, bag_name: str) -> TfTree:
         raise Lab3Error('%s: no transform on %s that tf2 would keep (%d dropped)'
                         % (bag_name, ' or '.join(topics), tree.dropped))
     return tree
-
-
-def tree_of_transforms(name: str, messages: Iterable[Tuple[object, Optional[str], bool]]
-                       ) -> TfTree:
-    """Build a tree from (TransformStamped, authority, static) triples, in order."""
-    builder = TfTreeBuilder()
-    for transform, authority, static in messages:
-        builder.add(transform, authority, static)
-    return builder.tree(name)

@@ -1,0 +1,44 @@
+"""Writing an output file whole or not at all: a temporary name beside it, then a rename."""
+import contextlib
+import os
+import tempfile
+from typing import Iterator
+
+from lab3_0036465831.errors import Lab3Error
+
+
+@contextlib.contextmanager
+def atomic_output(path: str) -> Iterator[str]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds.
+
+    The block writes the temporary file (any way it likes: open it, or let a program write
+    it). If the block raises, the temporary file is removed and ``path`` is left as it was.
+
+    Raises:
+        Lab3Error: the folder does not exist, ``path`` is a directory, or the file cannot be
+            written or renamed (the OSError's reason in one line).
+    """
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise Lab3Error('cannot write %s: the folder %s does not exist' % (path, directory))
+    if os.path.isdir(path):
+        raise Lab3Error('cannot write %s: a directory of that name is in the way' % path)
+    name, extension = os.path.splitext(os.path.basename(path))
+    try:
+        fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % name, suffix='.tmp' + extension,
+                                        dir=directory)
+        os.close(fd)
+    except OSError as err:
+        raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
+    try:
+        yield tmp_path
+        # mkstemp makes the file private; give it the mode a new file gets.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp_path, 0o666 & ~umask)
+        os.replace(tmp_path, path)
+    except OSError as err:
+        raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
+    finally:
+        if os.path.exists(tmp_path):
+            os.remove(tmp_path)
