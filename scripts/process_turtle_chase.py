@@ -22,6 +22,7 @@ import genpy.dynamic
 
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.core import chase
+from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.msg import ChaserStatus
 
@@ -85,13 +86,12 @@ class _PoseWriter:
 
 
 def _follow_chase(messages, chaser_readers: dict, target_readers: dict,
-                  pose_writer: _PoseWriter):
+                  pose_writer: _PoseWriter, tracker: chase.ChaseTracker):
     """Track the chase through the messages in bag order, writing each chaser pose.
 
     Returns:
         (the ChaseTracker at the end, the number of messages written).
     """
-    tracker = chase.ChaseTracker()
     written = 0
     for message in messages:
         key = (message.topic, message.md5sum)
@@ -107,8 +107,8 @@ def _follow_chase(messages, chaser_readers: dict, target_readers: dict,
     return tracker, written
 
 
-def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=None
-                         ) -> ChaseResult:
+def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=None,
+                         tracker=None) -> ChaseResult:
     """Compute the chase statistics of a bag and write its processed bag.
 
     Args:
@@ -116,6 +116,7 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
         target_topic: the topic of the chase target's pose.
         progress: called with the fraction of the bag read so far.
         warn: called with a one-line warning.
+        tracker: the ChaseTracker to follow the chase with (a new one if None).
 
     Returns:
         The statistics, the number of messages written and the output bag's path.
@@ -148,7 +149,8 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
                 messages = bagio.stream_raw_messages(
                     bag, chaser_connections + target_connections, progress)
                 tracker, written = _follow_chase(messages, chaser_readers, target_readers,
-                                                 _PoseWriter(out_bag, chaser_connections[0]))
+                                                 _PoseWriter(out_bag, chaser_connections[0]),
+                                                 tracker or chase.ChaseTracker())
         except OSError as err:  # e.g. the disk is full; the writer removed its temporary file
             raise Lab3Error('cannot write %s: %s' % (output_path, err.strerror or err)) from err
     if tracker.average_velocity is None:
@@ -196,6 +198,9 @@ def main(argv=None) -> int:
                     '<bag>_processed.bag with /chaser/pose and /chaser/status.')
     parser.add_argument('bag', help='the chase recording (.bag)')
     parser.add_argument('target_topic', help='the chase target pose topic, e.g. /turtle2/pose')
+    parser.add_argument('--plot', metavar='OUT.png', default=None,
+                        help='also draw the chase: both paths, the distance to the target '
+                             'and the speed (.png, .svg or .pdf)')
     args = parser.parse_args(argv)
 
     progress = _ProgressBar(sys.stderr)
@@ -205,7 +210,12 @@ def main(argv=None) -> int:
         print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
 
     try:
-        result = process_turtle_chase(args.bag, args.target_topic, progress, warn)
+        recorder = chase_plot.ChaseRecorder() if args.plot else None
+        if args.plot:
+            chase_plot.plot_format(args.plot)  # a bad name fails before the bag is read
+        result = process_turtle_chase(args.bag, args.target_topic, progress, warn, recorder)
+        if args.plot:
+            chase_plot.write_chase_plot(recorder, args.plot, args.bag, args.target_topic)
     except Lab3Error as err:
         progress.close()
         print('process_turtle_chase.py: error: %s' % err, file=sys.stderr)

@@ -269,7 +269,8 @@ def test_wrong_number_of_arguments(args):
     result = run_script(*args)
     assert result.returncode == 2
     assert result.stdout == ''
-    assert result.stderr.startswith('usage: process_turtle_chase.py [-h] bag target_topic')
+    assert result.stderr.startswith(
+        'usage: process_turtle_chase.py [-h] [--plot OUT.png] bag target_topic')
 
 
 def write_bag(path, messages):

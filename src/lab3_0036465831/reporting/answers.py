@@ -116,7 +116,7 @@ def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> Lis
         '',
         '```',
         'rosrun %s bag_tf_tree.py %s -o %s' % (package, facts.bag_name,
-                                                 picture or 'tf_tree.png'),
+                                               picture or 'tf_tree.png'),
         '```',
         '',
         'Its edges, as tf2 holds them once the bag has played to its end (rates over each '
