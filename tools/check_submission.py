@@ -53,6 +53,7 @@ ALLOWED = [
     'scripts/*.py',
     'src/%(pkg)s/**/*.py',
     'media/answers.pdf',
+    'media/*.png',
     'worlds/*',
 ]
 

@@ -50,8 +50,8 @@ for kind in second_turtle mouse; do
   for bag in data/chase_${kind}_*.bag; do
     case "$bag" in *_processed.bag) continue ;; esac
     [ -f "$bag" ] || { echo "demo: no data/chase_${kind}_*.bag (make data makes it)" >&2; exit 1; }
-    echo "--- scripts/process_turtle_chase.py $bag $target"
-    run scripts/process_turtle_chase.py "$bag" "$target"
+    echo "--- scripts/process_turtle_chase.py $bag $target --plot media/chase_$kind.png"
+    run scripts/process_turtle_chase.py "$bag" "$target" --plot "media/chase_$kind.png"
     processed+=("${bag%.bag}_processed.bag")
   done
 done
@@ -66,8 +66,8 @@ run python3 tools/screenshot.py stage "${rviz_opts[@]}" --duration "$STAGE_DURAT
   --speedup "$STAGE_SPEEDUP" --record bags/stage_exploration
 step_done
 
-step "The answer sheet (tools/make_answers.py)"
-make --no-print-directory answers
+step "The tf trees and the answer sheet (scripts/bag_tf_tree.py, tools/make_answers.py)"
+make --no-print-directory tf-trees answers
 step_done
 
 step "The submission archive (tools/make_submission.py, tools/check_submission.py)"
@@ -86,6 +86,8 @@ for f in bags/chase_*_processed.bag; do show "$f" "Task 1 processed bags (commit
 show media/map_fer.png "Task 4 h) RViz screenshot of this run, FER bag"
 show media/map_stage.png "Task 4 h) RViz screenshot of this run, Stage"
 for f in bags/stage_exploration_*.bag; do show "$f" "Task 4 h) Stage recording of this run (/tf, /base_scan; replaces the old one)"; done
+for f in media/chase_*.png; do show "$f" "Task 1 the chase drawn (process_turtle_chase.py --plot)"; done
+for f in media/tf_tree_*.png; do show "$f" "Task 2 a) the tf tree drawn from the bag (bag_tf_tree.py)"; done
 show media/answers.md "the written answers"
 show "$pkg.zip" "the submission (make check-submission checks it)"
 echo "    RViz configurations: rviz/lab3.rviz, rviz/lab3_stage.rviz;" \

@@ -2,6 +2,7 @@
 import importlib.util
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -213,3 +214,14 @@ def test_bag_without_tf_is_refused(tmp_path):
             bag.write('/scan', _scan(stamp, 'laser', -1.0, 0.01), stamp)
     with pytest.raises(Lab3Error, match='no /tf'):
         bag_facts.read_bag_facts(path, 2)
+
+
+def test_every_picture_the_sheet_and_readme_show_is_committed():
+    for document, folder in (('media/answers.md', 'media'), ('README.md', '.')):
+        with open(os.path.join(TOP, document)) as stream:
+            links = re.findall(r'!\[[^\]]*\]\(([^)]+)\)', stream.read())
+        assert links, document
+        for link in links:
+            path = os.path.join(TOP, folder, link)
+            with open(path, 'rb') as picture:
+                assert picture.read(8) == b'\x89PNG\r\n\x1a\n', (document, link)

@@ -126,6 +126,18 @@ def test_built_archive_holds_exactly_the_checklist(package, tmp_path):
     assert not modes['package.xml'] & stat.S_IXUSR
 
 
+def test_the_pictures_in_media_go_in(package, tmp_path):
+    """The tf trees and chase plots beside the answer sheet, which links them."""
+    pictures = ['media/tf_tree_fer.png', 'media/tf_tree_stage.png', 'media/chase_mouse.png']
+    for index, name in enumerate(pictures):
+        with open(os.path.join(package, name), 'wb') as f:
+            f.write(check_submission.PNG_MAGIC + b'picture %d' % index)
+    target, _, problems, _, _ = build_and_check(package, str(tmp_path / 'out'))
+    assert problems == []
+    with zipfile.ZipFile(target) as archive:
+        assert set(PKG + '/' + name for name in pictures) <= set(archive.namelist())
+
+
 @pytest.mark.parametrize('rel, named', [
     ('scripts/process_turtle_chase.py', 'scripts/process_turtle_chase.py'),
     ('scripts/trajectory_visualization.py', 'scripts/trajectory_visualization.py'),
