@@ -23,6 +23,7 @@ from lab3_0036465831.reporting import tf_tree, tf_tree_picture
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_tf_tree.py')
 FER_BAG = os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag')
+REAL = os.path.join(REPO, '..', 'shared', 'data', 'real')
 TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
@@ -67,7 +68,8 @@ def _tf2_yaml(path):
     """What tf2's buffer reports after hearing the whole bag (the reference)."""
     core = tf2_ros.BufferCore(rospy.Duration(tf_tree.CACHE_SECONDS))
     with rosbag.Bag(path) as bag:
-        for topic, message, _, header in bag.read_messages(return_connection_header=True):
+        for topic, message, _, header in bag.read_messages(
+                topics=['/tf', '/tf_static'], return_connection_header=True):
             callerid = header['callerid'].decode()
             for transform in message.transforms:
                 if topic == '/tf_static':
@@ -115,6 +117,30 @@ def test_the_graph_of_two_trees(tmp_path):
             'most_recent_transform']
     with open(out, 'rb') as stream:
         assert stream.read(8) == PNG_MAGIC
+
+
+@pytest.mark.filterwarnings('ignore:.*should be of type')
+@pytest.mark.parametrize('name, chain', [
+    ('stage_reference/willow_scripted.bag',
+     ['odom', 'base_footprint', 'base_link', 'base_laser_link']),
+    ('turtle_tf_chase_2014-03-31.bag', ['world', 'turtle1', 'carrot']),
+])
+def test_recordings_made_by_others_against_tf2(tmp_path, name, chain):
+    path = os.path.join(REAL, name)
+    if not os.path.exists(path):
+        pytest.skip('%s is not here (recordings by others, not part of the package)' % path)
+    picture = tf_tree_picture.draw_bag(path, str(tmp_path / 'tree.png'))
+    assert len(picture.trees) == 1 and picture.trees[0][0] == chain[0]
+    assert set(chain) <= set(picture.frames)
+    reference = _tf2_yaml(path)
+    assert {edge.child for edge in picture.edges} == set(reference)
+    for edge in picture.edges:
+        expected = reference[edge.child]
+        assert edge.parent == expected['parent']
+        assert edge.label[0] == 'Broadcaster: %s' % expected['broadcaster']
+        if not edge.static:
+            assert edge.label[1] == 'Average rate: %.3f Hz' % expected['rate']
+            assert edge.label[2] == 'Buffer length: %.3f sec' % expected['buffer_length']
 
 
 def test_layout_root_on_top_and_trees_side_by_side(tmp_path):

@@ -214,7 +214,7 @@ def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> B
 
 
 def stage_conventions() -> BagFacts:
-    """Return the Stage facts stage_ros gives (SPEC_NOTES.md, Stage), for use without a bag.
+    """Return the Stage facts stage_ros gives, for use without a recording.
 
     stageros publishes ``base_scan`` in ``base_laser_link`` and the tf tree
     ``odom -> base_footprint -> base_link -> base_laser_link``.
