@@ -1,7 +1,7 @@
 # The stand-in fer-bc-ground-floor.bag (issue 4), its ground truth, the answer sheet.
 FER_BAG := $(DATA)/fer-bc-ground-floor.bag
 FER_BAG_SOURCES := tools/make_fer_bag.py $(wildcard src/$(PKG)/standins/fer/*.py) \
-  src/$(PKG)/ros_io/bagio.py
+  src/$(PKG)/ros_io/bagio.py src/$(PKG)/geometry.py
 .PHONY: fer-bag answers
 
 data: $(FER_BAG)

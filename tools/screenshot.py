@@ -512,6 +512,7 @@ def _wait_for_run(session, monitor, launch, start_time, end_time, rate):
 def _share_on_stage_walls(world_path, points, tolerance=0.05):
     """Return the share of Stage map points (odom) within tolerance of the world's walls."""
     from lab3_0036465831.errors import Lab3Error
+    from lab3_0036465831.geometry import dilate, transform_xy
     from lab3_0036465831.standins.stage.sim import OccupancyGrid
     from lab3_0036465831.standins.stage.world import load_world
     if not len(points):
@@ -522,18 +523,10 @@ def _share_on_stage_walls(world_path, points, tolerance=0.05):
         return None
     grid = OccupancyGrid(world)
     # Walls grown by the tolerance (a square of cells: a little more than a disc).
-    grow = int(math.ceil(tolerance / grid.resolution))
-    padded = np.pad(grid.laser, grow)
-    near = np.zeros_like(grid.laser)
+    near = dilate(grid.laser, int(math.ceil(tolerance / grid.resolution)), disc=False)
     rows, cols = grid.laser.shape
-    for dr in range(2 * grow + 1):
-        for dc in range(2 * grow + 1):
-            near |= padded[dr:dr + rows, dc:dc + cols]
     # odom is the robot's start pose (Stage's odometry starts at zero there).
-    origin = world.robot.odom_origin
-    c, s = math.cos(origin.yaw), math.sin(origin.yaw)
-    x = origin.x + c * points[:, 0] - s * points[:, 1]
-    y = origin.y + s * points[:, 0] + c * points[:, 1]
+    x, y = transform_xy(world.robot.odom_origin, points[:, :2]).T
     row, col = grid.cell_of(x, y)
     inside = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
     hits = np.zeros(len(points), dtype=bool)

@@ -1,8 +1,13 @@
 """Planar geometry used throughout the package: angles, SE(2) poses, quaternions, grids.
 
 Every module that wraps an angle, composes planar poses, turns a yaw into a quaternion or
-back, or pools and grows a boolean grid calls these functions; nothing else in the library
-spells them out again. Scalars in, scalars out, or numpy arrays in, numpy arrays out.
+back, composes rotations, or pools and grows a boolean grid calls these functions; nothing
+else in the package spells them out again. Scalars in, scalars out, or numpy arrays in,
+numpy arrays out: a pose whose fields are arrays is many poses at once.
+
+A scalar angle goes through ``math.cos``/``math.sin`` and an array through numpy's: the two
+differ in the last bit on many machines, and each caller keeps the kind it always had, so
+generated data does not change with the machine's numpy build.
 """
 from __future__ import annotations
 
@@ -14,6 +19,7 @@ import numpy as np
 ArrayOrFloat = Union[float, np.ndarray]
 # A quaternion as (x, y, z, w), the field order of geometry_msgs/Quaternion.
 Quaternion = Tuple[float, float, float, float]
+Vector3 = Tuple[float, float, float]
 
 TWO_PI = 2.0 * math.pi
 
@@ -38,6 +44,29 @@ def wrap_angle(angle: ArrayOrFloat) -> ArrayOrFloat:
     return (angle + math.pi) % TWO_PI - math.pi
 
 
+def _cos_sin(angle: ArrayOrFloat) -> Tuple[ArrayOrFloat, ArrayOrFloat]:
+    """Return (cos, sin) of an angle: math's for a scalar, numpy's for an array."""
+    if isinstance(angle, np.ndarray):
+        return np.cos(angle), np.sin(angle)
+    return math.cos(angle), math.sin(angle)
+
+
+def rotate_translate(x: ArrayOrFloat, y: ArrayOrFloat, yaw: ArrayOrFloat, tx: ArrayOrFloat,
+                     ty: ArrayOrFloat) -> Tuple[ArrayOrFloat, ArrayOrFloat]:
+    """Rotate planar points by ``yaw`` about the origin, then translate them by (tx, ty).
+
+    Args:
+        x, y: point coordinates (floats or equal-length arrays).
+        yaw: rotation angle (rad, counter-clockwise), one or one per point.
+        tx, ty: translation (m), one or one per point.
+
+    Returns:
+        (x', y'), ``tx + cos(yaw) x - sin(yaw) y`` and ``ty + sin(yaw) x + cos(yaw) y``.
+    """
+    cos_yaw, sin_yaw = _cos_sin(yaw)
+    return tx + cos_yaw * x - sin_yaw * y, ty + sin_yaw * x + cos_yaw * y
+
+
 def compose(pose: Pose2D, local: Pose2D) -> Pose2D:
     """Return ``pose (+) local``: a pose given in ``pose``'s frame, expressed in the world.
 
@@ -48,10 +77,8 @@ def compose(pose: Pose2D, local: Pose2D) -> Pose2D:
     Returns:
         ``local`` in world coordinates, its yaw wrapped to [-pi, pi).
     """
-    cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
-    return Pose2D(pose.x + local.x * cos_yaw - local.y * sin_yaw,
-                  pose.y + local.x * sin_yaw + local.y * cos_yaw,
-                  wrap_angle(pose.yaw + local.yaw))
+    x, y = rotate_translate(local.x, local.y, pose.yaw, pose.x, pose.y)
+    return Pose2D(x, y, wrap_angle(pose.yaw + local.yaw))
 
 
 def relative(origin: Pose2D, pose: Pose2D) -> Pose2D:
@@ -64,18 +91,17 @@ def relative(origin: Pose2D, pose: Pose2D) -> Pose2D:
     Returns:
         ``pose`` in the frame ``origin``, its yaw wrapped to [-pi, pi).
     """
-    cos_yaw, sin_yaw = math.cos(origin.yaw), math.sin(origin.yaw)
+    cos_yaw, sin_yaw = _cos_sin(origin.yaw)
     dx, dy = pose.x - origin.x, pose.y - origin.y
     return Pose2D(dx * cos_yaw + dy * sin_yaw, dy * cos_yaw - dx * sin_yaw,
                   wrap_angle(pose.yaw - origin.yaw))
 
 
 def transform_xy(pose: Pose2D, points: np.ndarray) -> np.ndarray:
-    """Express an (N, 2) array of points given in ``pose``'s frame in the world."""
-    cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
-    rotation = np.array([[cos_yaw, -sin_yaw], [sin_yaw, cos_yaw]])
-    return np.asarray(points, dtype=np.float64).reshape(-1, 2) @ rotation.T \
-        + np.array([pose.x, pose.y])
+    """Express an (N, 2) array of points given in ``pose``'s frame in the world (N, 2)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return np.column_stack(rotate_translate(points[:, 0], points[:, 1], pose.yaw, pose.x,
+                                            pose.y))
 
 
 def yaw_from_quaternion(z: float, w: float) -> float:
@@ -113,6 +139,28 @@ def quaternion_multiply(a: Quaternion, b: Quaternion) -> Quaternion:
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
             aw * bw - ax * bx - ay * by - az * bz)
+
+
+def rotate_vector(rotation: Quaternion, vector: Vector3) -> Vector3:
+    """Rotate a 3D vector by a unit (x, y, z, w) quaternion: ``v + 2 w (q x v) + 2 q x (q x v)``.
+    """
+    qx, qy, qz, qw = rotation
+    vx, vy, vz = vector
+    cx, cy, cz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
+    ddx, ddy, ddz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
+    return (vx + 2 * (qw * cx + ddx), vy + 2 * (qw * cy + ddy), vz + 2 * (qw * cz + ddz))
+
+
+def compose_transforms(first: Tuple[Vector3, Quaternion],
+                       second: Tuple[Vector3, Quaternion]) -> Tuple[Vector3, Quaternion]:
+    """Return ``first * second`` of two 3D rigid transforms given as (translation, rotation).
+
+    ``second`` is a child frame's transform in ``first``'s child frame; the result is that
+    child in ``first``'s parent (the composition of two edges along a tf chain).
+    """
+    (tx, ty, tz), rotation = first
+    vx, vy, vz = rotate_vector(rotation, second[0])
+    return (tx + vx, ty + vy, tz + vz), quaternion_multiply(rotation, second[1])
 
 
 def pool_any(grid: np.ndarray, block: int) -> np.ndarray:

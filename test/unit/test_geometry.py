@@ -112,3 +112,42 @@ def test_dilate_clips_at_the_grid_edges():
     grid[0, 0] = True
     grown = geometry.dilate(grid, 1, disc=False)
     assert grown.sum() == 4
+
+
+def test_compose_of_array_poses_equals_compose_pose_by_pose():
+    rng = np.random.default_rng(5)
+    x, y, yaw = rng.uniform(-5, 5, 20), rng.uniform(-5, 5, 20), rng.uniform(-9, 9, 20)
+    local = Pose2D(0.3, -0.1, 0.2)
+    many = geometry.compose(Pose2D(x, y, yaw), local)
+    for index in range(20):
+        one = geometry.compose(Pose2D(x[index], y[index], float(yaw[index])), local)
+        assert (many.x[index], many.y[index]) == pytest.approx((one.x, one.y), abs=1e-12)
+        assert many.yaw[index] == pytest.approx(one.yaw, abs=1e-12)
+    assert many.yaw.min() >= -math.pi and many.yaw.max() < math.pi
+
+
+def test_rotate_translate_closed_form_for_arrays_of_angles():
+    x, y = geometry.rotate_translate(1.0, 0.0, np.array([0.0, math.pi / 2, math.pi]),
+                                     np.array([1.0, 2.0, 3.0]), 0.5)
+    np.testing.assert_allclose(x, [2.0, 2.0, 2.0], atol=1e-12)
+    np.testing.assert_allclose(y, [0.5, 1.5, 0.5], atol=1e-12)
+
+
+def test_compose_transforms_matches_tf_matrices():
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        qa, qb = rng.normal(size=4), rng.normal(size=4)
+        qa /= np.linalg.norm(qa)
+        qb /= np.linalg.norm(qb)
+        ta, tb = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
+        expected = (transformations.concatenate_matrices(
+            transformations.translation_matrix(ta), transformations.quaternion_matrix(qa))
+            @ transformations.concatenate_matrices(
+                transformations.translation_matrix(tb), transformations.quaternion_matrix(qb)))
+        translation, rotation = geometry.compose_transforms((tuple(ta), tuple(qa)),
+                                                            (tuple(tb), tuple(qb)))
+        np.testing.assert_allclose(translation, expected[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(transformations.quaternion_matrix(rotation)[:3, :3],
+                                   expected[:3, :3], atol=1e-12)
+    assert geometry.rotate_vector((0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4)),
+                                  (1.0, 0.0, 2.0)) == pytest.approx((0.0, 1.0, 2.0))

@@ -10,6 +10,13 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+# Task 4 d) i): the yaw is 2 * atan2(z, w); points are rotated by it, then translated.
+# Both live in the package's one geometry module; these names are the Task's.
+from lab3_0036465831.geometry import rotate_translate, yaw_from_quaternion
+
+__all__ = ['Pose', 'is_yaw_only', 'pose_from_transform', 'poses_equal', 'rotate_translate',
+           'transform_points', 'yaw_from_quaternion']
+
 # A pose as (tx, ty, tz, qx, qy, qz, qw), the fields of a geometry_msgs/Transform.
 Pose = Tuple[float, float, float, float, float, float, float]
 
@@ -17,39 +24,9 @@ Pose = Tuple[float, float, float, float, float, float, float]
 _YAW_ONLY_TOLERANCE = 1e-12
 
 
-def yaw_from_quaternion(z: float, w: float) -> float:
-    """Return the yaw of a rotation about z from its quaternion's z and w (Task 4 d) i)).
-
-    Args:
-        z: the quaternion's z (sin of half the angle).
-        w: the quaternion's w (cos of half the angle).
-
-    Returns:
-        The angle in radians, ``2 * atan2(z, w)``, in (-2 pi, 2 pi].
-    """
-    return 2.0 * math.atan2(z, w)
-
-
 def is_yaw_only(qx: float, qy: float) -> bool:
     """Return whether a quaternion with these x and y components rotates about z alone."""
     return abs(qx) <= _YAW_ONLY_TOLERANCE and abs(qy) <= _YAW_ONLY_TOLERANCE
-
-
-def rotate_translate(x: np.ndarray, y: np.ndarray, yaw: float, tx: float,
-                     ty: float) -> Tuple[np.ndarray, np.ndarray]:
-    """Rotate planar points by ``yaw`` about the origin, then translate them by (tx, ty).
-
-    Args:
-        x, y: equal-length float arrays of point coordinates.
-        yaw: rotation angle (rad, counter-clockwise).
-        tx, ty: translation (m).
-
-    Returns:
-        (x', y') as new float64 arrays.
-    """
-    cos_yaw = math.cos(yaw)
-    sin_yaw = math.sin(yaw)
-    return tx + cos_yaw * x - sin_yaw * y, ty + sin_yaw * x + cos_yaw * y
 
 
 def transform_points(x: np.ndarray, y: np.ndarray, pose: Pose) -> Tuple[np.ndarray, np.ndarray]:

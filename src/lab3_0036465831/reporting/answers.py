@@ -12,7 +12,7 @@ import re
 from typing import List, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.core.planar import yaw_from_quaternion
+from lab3_0036465831.geometry import compose_transforms, yaw_from_quaternion
 from lab3_0036465831.reporting.bag_facts import SCAN_TYPE, BagFacts
 from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
 
@@ -55,20 +55,7 @@ def _vector(values: Sequence[float]) -> str:
 
 def _compose(first: Transform, second: Transform) -> Transform:
     """Return the transform ``first * second`` (second's frame expressed in first's parent)."""
-    ax, ay, az, aw = first.rotation
-    bx, by, bz, bw = second.rotation
-    rotation = (aw * bx + ax * bw + ay * bz - az * by,
-                aw * by - ax * bz + ay * bw + az * bx,
-                aw * bz + ax * by - ay * bx + az * bw,
-                aw * bw - ax * bx - ay * by - az * bz)
-    # Rotate second's translation by first's rotation: v + 2 w (q x v) + 2 q x (q x v).
-    vx, vy, vz = second.translation
-    cx, cy, cz = ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
-    ddx, ddy, ddz = ay * cz - az * cy, az * cx - ax * cz, ax * cy - ay * cx
-    tx, ty, tz = first.translation
-    translation = (tx + vx + 2 * (aw * cx + ddx), ty + vy + 2 * (aw * cy + ddy),
-                   tz + vz + 2 * (aw * cz + ddz))
-    return Transform(translation, rotation)
+    return Transform(*compose_transforms(first, second))
 
 
 def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform, str]:

@@ -30,6 +30,8 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
 from std_msgs.msg import Header
 
+from lab3_0036465831.geometry import wrap_angle
+
 #: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
 WORLD_SIZE = 499.0 / 45.0
 SPAWN_POSITION = (WORLD_SIZE / 2.0, WORLD_SIZE / 2.0)
@@ -100,11 +102,6 @@ def bag_name(kind: str, seed: int) -> str:
     return 'chase_%s_%s.bag' % (kind, stamp)
 
 
-def normalize_angle(angle: float) -> float:
-    """Wrap to [-pi, pi) as turtlesim does."""
-    return angle - 2.0 * math.pi * math.floor((angle + math.pi) / (2.0 * math.pi))
-
-
 class Turtle:
     """One turtle of turtlesim, in world coordinates (x right, y up)."""
 
@@ -127,7 +124,7 @@ class Turtle:
         if now - self._last_command_time > COMMAND_TIMEOUT:
             self.linear = 0.0
             self.angular = 0.0
-        self.theta = normalize_angle(self.theta + self.angular * dt)
+        self.theta = wrap_angle(self.theta + self.angular * dt)
         x = self.x + math.cos(self.theta) * self.linear * dt
         y = self.y + math.sin(self.theta) * self.linear * dt
         hit_wall = x < 0.0 or x > WORLD_SIZE or y < 0.0 or y > WORLD_SIZE
@@ -153,7 +150,7 @@ def chaser_command(chaser: Tuple[float, float, float],
     distance = math.hypot(dx, dy)
     if distance < CHASER_CATCH_DISTANCE:
         return 0.0, 0.0
-    heading_error = normalize_angle(math.atan2(dy, dx) - chaser[2])
+    heading_error = wrap_angle(math.atan2(dy, dx) - chaser[2])
     linear = min(CHASER_LINEAR_GAIN * distance, CHASER_MAX_LINEAR)
     angular = max(-CHASER_MAX_ANGULAR, min(CHASER_ANGULAR_GAIN * heading_error,
                                            CHASER_MAX_ANGULAR))
@@ -162,8 +159,8 @@ def chaser_command(chaser: Tuple[float, float, float],
 
 def teleop_key(turtle: Turtle, waypoint: Tuple[float, float]) -> str:
     """The key a person presses in teleop_twist_keyboard to drive the turtle to a waypoint."""
-    error = normalize_angle(math.atan2(waypoint[1] - turtle.y, waypoint[0] - turtle.x)
-                            - turtle.theta)
+    error = wrap_angle(math.atan2(waypoint[1] - turtle.y, waypoint[0] - turtle.x)
+                       - turtle.theta)
     if abs(error) > 0.8:
         return 'j' if error > 0 else 'l'
     if abs(error) > 0.15:

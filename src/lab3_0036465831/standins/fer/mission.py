@@ -18,6 +18,7 @@ from typing import Dict, Iterator, NamedTuple, Tuple
 
 import numpy as np
 
+from lab3_0036465831.geometry import quaternion_from_yaw, rotate_translate, wrap_angle
 from lab3_0036465831.standins.fer import raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
@@ -163,11 +164,12 @@ def mission(waypoints=WAYPOINTS, still_start: float = STILL_START,
 
 
 def laser_poses(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Return the laser's (B, 2) positions and (B,) headings for base_link poses."""
-    cos_yaw = np.cos(yaw)
-    sin_yaw = np.sin(yaw)
-    origins = np.column_stack([x + LASER_OFFSET[0] * cos_yaw - LASER_OFFSET[1] * sin_yaw,
-                               y + LASER_OFFSET[0] * sin_yaw + LASER_OFFSET[1] * cos_yaw])
+    """Return the laser's (B, 2) positions and (B,) headings for base_link poses.
+
+    The headings are ``yaw + LASER_YAW`` as given (not wrapped): the ray caster wraps what
+    it compares.
+    """
+    origins = np.column_stack(rotate_translate(LASER_OFFSET[0], LASER_OFFSET[1], yaw, x, y))
     return origins, yaw + LASER_YAW
 
 
@@ -259,7 +261,6 @@ def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: floa
     """
     from geometry_msgs.msg import TransformStamped
 
-    yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
     transform = TransformStamped()
     transform.header.stamp = stamp
     transform.header.frame_id = parent
@@ -267,8 +268,8 @@ def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: floa
     transform.transform.translation.x = x
     transform.transform.translation.y = y
     transform.transform.translation.z = z
-    transform.transform.rotation.z = math.sin(yaw / 2.0)
-    transform.transform.rotation.w = math.cos(yaw / 2.0)
+    _, _, transform.transform.rotation.z, transform.transform.rotation.w = \
+        quaternion_from_yaw(wrap_angle(yaw))
     return transform
 
 

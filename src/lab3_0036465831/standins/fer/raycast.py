@@ -11,12 +11,7 @@ from typing import Tuple
 
 import numpy as np
 
-_TWO_PI = 2.0 * np.pi
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap angles to [-pi, pi)."""
-    return (angle + np.pi) % _TWO_PI - np.pi
+from lab3_0036465831.geometry import TWO_PI, wrap_angle
 
 
 def cast_scans(origins: np.ndarray, headings: np.ndarray, angle_min: float,
@@ -74,12 +69,12 @@ def _covered_beams(origins, headings, angle_min, angle_increment, beam_count,
     """
     angle0 = np.arctan2(y0 - origins[:, 1], x0 - origins[:, 0]) - headings
     angle1 = np.arctan2(y1 - origins[:, 1], x1 - origins[:, 0]) - headings
-    sweep = _wrap(angle1 - angle0)
-    start = _wrap(np.where(sweep >= 0.0, angle0, angle1))
+    sweep = wrap_angle(angle1 - angle0)
+    start = wrap_angle(np.where(sweep >= 0.0, angle0, angle1))
     span = np.abs(sweep)
     scan_parts = []
     beam_parts = []
-    for shift in (0.0, -_TWO_PI):
+    for shift in (0.0, -TWO_PI):
         first = np.ceil((start + shift - angle_min) / angle_increment).astype(np.int64)
         last = np.floor((start + shift + span - angle_min) / angle_increment).astype(np.int64)
         first = np.maximum(first, 0)
