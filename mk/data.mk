@@ -1,7 +1,7 @@
 # The stand-in fer-bc-ground-floor.bag (issue 4), its ground truth, the answer sheet.
 FER_BAG := $(DATA)/fer-bc-ground-floor.bag
 FER_BAG_SOURCES := tools/make_fer_bag.py $(wildcard src/$(PKG)/standins/fer/*.py) \
-  src/$(PKG)/ros_io/bagio.py src/$(PKG)/geometry.py
+  src/$(PKG)/ros_io/bagio.py src/$(PKG)/ros_io/msgs.py src/$(PKG)/geometry.py
 .PHONY: fer-bag answers
 
 data: $(FER_BAG)
@@ -23,7 +23,7 @@ REAL_LOGS := ../shared/data/real
 real-bags: $(DATA)/intel-corrected.bag $(DATA)/aces-corrected.bag ## convert the Intel and ACES CARMEN logs (../shared/data/real) to bags in data/
 
 $(DATA)/%-corrected.bag: tools/carmen_to_bag.py \
-  src/$(PKG)/standins/carmen.py src/$(PKG)/standins/fer/mission.py
+  src/$(PKG)/standins/carmen.py src/$(PKG)/standins/fer/mission.py src/$(PKG)/ros_io/msgs.py
 	@[ -f $(REAL_LOGS)/$*-corrected.log.gz ] \
 	  || { echo "real-bags: $(REAL_LOGS)/$*-corrected.log.gz is not here" >&2; exit 1; }
 	@[ -f $(WS)/devel/setup.bash ] || $(MAKE) --no-print-directory setup

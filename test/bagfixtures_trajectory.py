@@ -7,16 +7,10 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.ros_io.bagio import atomic_bag_writer, open_bag
-from lab3_0036465831.standins.fer.mission import planar_transform
+from lab3_0036465831.ros_io.msgs import connection_header, planar_transform
 
-TF_STATIC_CONNECTION_HEADER = {
-    'topic': '/tf_static',
-    'type': TFMessage._type,
-    'md5sum': TFMessage._md5sum,
-    'message_definition': TFMessage._full_text,
-    'callerid': '/static_transform_publisher',
-    'latching': '1',
-}
+TF_STATIC_CONNECTION_HEADER = connection_header('/tf_static', TFMessage,
+                                                '/static_transform_publisher', latching=True)
 
 
 def make_transform(stamp, parent, child, x, y, yaw, z=0.0):

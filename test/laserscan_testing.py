@@ -23,11 +23,10 @@ import rospy
 import tf2_geometry_msgs
 import tf2_py
 from geometry_msgs.msg import PointStamped, TransformStamped
-from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.standins.fer.mission import planar_transform
+from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 from lab3_0036465831.ros_io.markers import xy_from_points
 
 PACKAGE = 'lab3_0036465831'
@@ -43,25 +42,13 @@ def make_transform(stamp, parent, child, x, y, z, yaw):
 def make_scan(stamp, frame_id, ranges, angle_min=-3 * math.pi / 4,
               angle_increment=math.radians(0.25), range_min=0.05, range_max=30.0):
     """Return a LaserScan with the given ranges and geometry."""
-    scan = LaserScan()
-    scan.header.stamp = rospy.Time.from_sec(stamp)
-    scan.header.frame_id = frame_id
-    scan.angle_min = angle_min
-    scan.angle_increment = angle_increment
-    scan.angle_max = angle_min + (len(ranges) - 1) * angle_increment
-    scan.time_increment = 0.0
-    scan.scan_time = 0.025
-    scan.range_min = range_min
-    scan.range_max = range_max
-    scan.ranges = [float(r) for r in ranges]
-    return scan
+    return laser_scan(rospy.Time.from_sec(stamp), frame_id, [float(r) for r in ranges],
+                      angle_min, angle_increment, range_min, range_max, scan_time=0.025)
 
 
 def latched_header(topic, message_class):
     """Return the full connection header rosbag play needs to re-latch a topic."""
-    return {'topic': topic, 'type': message_class._type, 'md5sum': message_class._md5sum,
-            'message_definition': message_class._full_text, 'callerid': '/test_writer',
-            'latching': '1'}
+    return connection_header(topic, message_class, '/test_writer', latching=True)
 
 
 def write_bag(path, tf_messages, static_transforms, scans, scan_topic='/scan_front',

@@ -16,6 +16,7 @@ import genpy
 import rosbag
 
 from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io.msgs import connection_header
 from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 
@@ -30,10 +31,8 @@ def write_chase_bag(path: str, kind: str, seed: int, duration: float,
         for record in chase_recording.simulate_chase(kind, seed, duration, target_type):
             header = headers.get(record.topic)
             if header is None:
-                header = headers[record.topic] = {
-                    'topic': record.topic, 'type': record.datatype, 'md5sum': record.md5sum,
-                    'message_definition': record.pytype._full_text,
-                    'callerid': _publisher(record.topic, kind), 'latching': '0'}
+                header = headers[record.topic] = connection_header(
+                    record.topic, record.pytype, _publisher(record.topic, kind))
             seconds, nanoseconds = divmod(record.time_ns, 1000000000)
             bag.write(record.topic, (record.datatype, record.data, record.md5sum, record.pytype),
                       genpy.Time(seconds, nanoseconds), raw=True, connection_header=header)

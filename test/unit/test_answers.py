@@ -13,7 +13,7 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.standins.fer.mission import planar_transform
+from lab3_0036465831.ros_io.msgs import planar_transform
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 

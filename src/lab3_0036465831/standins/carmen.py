@@ -20,11 +20,13 @@ import gzip
 import math
 from typing import Iterator, NamedTuple, Optional
 
+import genpy
 import numpy as np
 
 from lab3_0036465831.standins.fer import mission
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io.frames import canonical_topic
+from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
 CALLERIDS = {
     mission.TF_TOPIC: '/carmen_log_player',
@@ -170,7 +172,6 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
         A summary: scans, messages, max_range, no_return (readings written as 0.0), start
         and end (bag times).
     """
-    import rospy
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
 
@@ -191,38 +192,28 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
         no_return = (log.ranges >= max_range) | (log.ranges <= 0.0)
     ranges = np.where(no_return, 0.0, log.ranges).astype(np.float32)
     headers = {
-        mission.TF_STATIC_TOPIC: mission.connection_header(
+        mission.TF_STATIC_TOPIC: connection_header(
             mission.TF_STATIC_TOPIC, TFMessage, CALLERIDS[mission.TF_STATIC_TOPIC], True),
-        mission.TF_TOPIC: mission.connection_header(
+        mission.TF_TOPIC: connection_header(
             mission.TF_TOPIC, TFMessage, CALLERIDS[mission.TF_TOPIC]),
-        topic: mission.connection_header(topic, LaserScan, CALLERIDS[mission.SCAN_TOPIC]),
+        topic: connection_header(topic, LaserScan, CALLERIDS[mission.SCAN_TOPIC]),
     }
     times = to_bag_time(log.times)
     scan_period = float(np.median(np.diff(times))) if times.size > 1 else 0.0
-    start = rospy.Time.from_sec(float(times[0]))
-    static = TFMessage([mission.planar_transform(start, mission.BASE_FRAME,
-                                                 mission.LASER_FRAME, 0.0, 0.0, 0.0, 0.0)])
+    start = genpy.Time.from_sec(float(times[0]))
+    static = TFMessage([planar_transform(start, mission.BASE_FRAME, mission.LASER_FRAME,
+                                         0.0, 0.0, 0.0, 0.0)])
     bag.write(mission.TF_STATIC_TOPIC, static, start,
               connection_header=headers[mission.TF_STATIC_TOPIC])
     for index, seconds in enumerate(times):
-        stamp = rospy.Time.from_sec(float(seconds))
+        stamp = genpy.Time.from_sec(float(seconds))
         x, y, theta = log.poses[index]
-        pose = mission.planar_transform(stamp, mission.FIXED_FRAME, mission.BASE_FRAME,
-                                        float(x), float(y), 0.0, float(theta))
+        pose = planar_transform(stamp, mission.FIXED_FRAME, mission.BASE_FRAME,
+                                float(x), float(y), 0.0, float(theta))
         bag.write(mission.TF_TOPIC, TFMessage([pose]), stamp,
                   connection_header=headers[mission.TF_TOPIC])
-        scan = LaserScan()
-        scan.header.seq = index
-        scan.header.stamp = stamp
-        scan.header.frame_id = mission.LASER_FRAME
-        scan.angle_min = angle_min
-        scan.angle_max = angle_min + (beam_count - 1) * angle_increment
-        scan.angle_increment = angle_increment
-        scan.time_increment = 0.0
-        scan.scan_time = scan_period
-        scan.range_min = 0.0
-        scan.range_max = range_max
-        scan.ranges = ranges[index].tolist()
+        scan = laser_scan(stamp, mission.LASER_FRAME, ranges[index], angle_min,
+                          angle_increment, 0.0, range_max, scan_time=scan_period, seq=index)
         bag.write(topic, scan, stamp, connection_header=headers[topic])
     return {'scans': int(times.size), 'messages': 1 + 2 * int(times.size),
             'max_range': max_range, 'no_return': int(np.count_nonzero(no_return)),

@@ -1,6 +1,7 @@
 """The stand-in fer-bc-ground-floor.bag: a robot mission through the floor plan, as a bag.
 
-What the course's bag holds (SPEC_NOTES.md, "The course's provided bag"), made up:
+What the course's bag holds, as far as the assignment tells (a real robot's mission, its
+localization in tf, a scan topic not called ``scan``, invalid returns exactly 0), made up:
 - ``/tf``: ``map -> base_link``, the localization solution, at 50 Hz;
 - ``/tf_static``: ``base_link -> laser``, the laser's fixed mount, latched;
 - ``/scan_front``: a Hokuyo-like 2D laser (1081 beams over 270 degrees, 40 Hz, 30 m), frame
@@ -14,14 +15,16 @@ The mission is deterministic: the same seed gives the same bag, byte for byte.
 from __future__ import annotations
 
 import math
-from typing import Dict, Iterator, NamedTuple, Tuple
+from typing import Iterator, NamedTuple, Tuple
 
+import genpy
 import numpy as np
 
-from lab3_0036465831.geometry import quaternion_from_yaw, rotate_translate, wrap_angle
+from lab3_0036465831.geometry import rotate_translate
 from lab3_0036465831.standins.fer import raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
+from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
 FIXED_FRAME = 'map'
 BASE_FRAME = 'base_link'
@@ -236,49 +239,11 @@ def simulate(plan: FloorPlan, trajectory: Trajectory, seed: int = 3,
     return MissionData(tf_times, tf_poses, scan_times, scan_ranges)
 
 
-def connection_header(topic: str, message_class, callerid: str,
-                      latching: bool = False) -> Dict[str, str]:
-    """Return the full connection header ``rosbag record`` stores for a publisher of a topic.
-
-    ``rosbag play`` re-latches a topic only when its header says ``latching: 1``, and it
-    needs the whole header then (ROS_NOTES.md).
-    """
-    return {
-        'topic': topic,
-        'type': message_class._type,
-        'md5sum': message_class._md5sum,
-        'message_definition': message_class._full_text,
-        'callerid': callerid,
-        'latching': '1' if latching else '0',
-    }
-
-
-def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: float,
-                     yaw: float):
-    """Return a geometry_msgs/TransformStamped of a planar pose (yaw about z).
-
-    The yaw is wrapped to [-pi, pi), so the quaternion's w is never negative.
-    """
-    from geometry_msgs.msg import TransformStamped
-
-    transform = TransformStamped()
-    transform.header.stamp = stamp
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    _, _, transform.transform.rotation.z, transform.transform.rotation.w = \
-        quaternion_from_yaw(wrap_angle(yaw))
-    return transform
-
-
 def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[tuple]:
     """Yield ``(topic, message, record time, connection header)`` in record-time order.
 
     Every message is stamped with its record time (the bag's serialization time).
     """
-    import rospy
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
 
@@ -288,7 +253,7 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
         TF_TOPIC: connection_header(TF_TOPIC, TFMessage, CALLERIDS[TF_TOPIC]),
         SCAN_TOPIC: connection_header(SCAN_TOPIC, LaserScan, CALLERIDS[SCAN_TOPIC]),
     }
-    start = rospy.Time.from_sec(start_time)
+    start = genpy.Time.from_sec(start_time)
     static = TFMessage([planar_transform(start, BASE_FRAME, LASER_FRAME, *LASER_OFFSET,
                                          LASER_YAW)])
     yield TF_STATIC_TOPIC, static, start, headers[TF_STATIC_TOPIC]
@@ -299,7 +264,7 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
     order = np.lexsort((kinds, events))
     sequence = 0
     for event in order:
-        stamp = start + rospy.Duration.from_sec(float(events[event]))
+        stamp = start + genpy.Duration.from_sec(float(events[event]))
         index = int(indices[event])
         if kinds[event] == 0:
             x, y, yaw = data.tf_poses[index]
@@ -307,18 +272,10 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
                                                   float(x), float(y), 0.0, float(yaw))])
             yield TF_TOPIC, message, stamp, headers[TF_TOPIC]
         else:
-            scan = LaserScan()
-            scan.header.seq = sequence
-            scan.header.stamp = stamp
-            scan.header.frame_id = LASER_FRAME
-            scan.angle_min = ANGLE_MIN
-            scan.angle_max = ANGLE_MIN + (BEAM_COUNT - 1) * ANGLE_INCREMENT
-            scan.angle_increment = ANGLE_INCREMENT
-            scan.time_increment = TIME_INCREMENT
-            scan.scan_time = SCAN_TIME
-            scan.range_min = RANGE_MIN
-            scan.range_max = RANGE_MAX
-            scan.ranges = data.scan_ranges[index].tolist()
+            scan = laser_scan(stamp, LASER_FRAME, data.scan_ranges[index], ANGLE_MIN,
+                              ANGLE_INCREMENT, RANGE_MIN, RANGE_MAX,
+                              time_increment=TIME_INCREMENT, scan_time=SCAN_TIME,
+                              seq=sequence)
             sequence += 1
             yield SCAN_TOPIC, scan, stamp, headers[SCAN_TOPIC]
 

@@ -1,0 +1,100 @@
+"""Building the messages and connection headers that the package writes into bags.
+
+The FER mission, the CARMEN import, the chase recordings and the tests' own bags all write
+laser scans, planar transforms and latched topics; they build them here. No rospy: stamps
+are ``genpy.Time`` (``rospy.Time`` is a subclass and works as well).
+"""
+from __future__ import annotations
+
+from typing import Dict, Sequence
+
+import numpy as np
+from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import LaserScan
+
+from lab3_0036465831.geometry import quaternion_from_yaw, wrap_angle
+
+
+def connection_header(topic: str, message_class, callerid: str,
+                      latching: bool = False) -> Dict[str, str]:
+    """Return the full connection header ``rosbag record`` stores for a publisher of a topic.
+
+    ``rosbag play`` re-latches a topic only when its connection header says
+    ``latching: 1``, and then it needs the whole header (type, md5sum, message definition,
+    caller id), not just that field: a header without them is played unlatched.
+
+    Args:
+        topic: the topic, as recorded (with its leading '/').
+        message_class: the message class (``_type``, ``_md5sum``, ``_full_text``).
+        callerid: the publishing node, as the recorder names it.
+        latching: whether the publisher latches (``/tf_static``, a map).
+
+    Returns:
+        The header as rosbag's ``Bag.write(..., connection_header=...)`` takes it.
+    """
+    return {
+        'topic': topic,
+        'type': message_class._type,
+        'md5sum': message_class._md5sum,
+        'message_definition': message_class._full_text,
+        'callerid': callerid,
+        'latching': '1' if latching else '0',
+    }
+
+
+def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: float,
+                     yaw: float) -> TransformStamped:
+    """Return a geometry_msgs/TransformStamped of a planar pose (yaw about z).
+
+    The yaw is wrapped to [-pi, pi), so the quaternion's w is never negative.
+
+    Args:
+        stamp: the header stamp (a genpy or rospy Time).
+        parent, child: the frame ids.
+        x, y, z: the translation (m).
+        yaw: the rotation about z (rad).
+    """
+    transform = TransformStamped()
+    transform.header.stamp = stamp
+    transform.header.frame_id = parent
+    transform.child_frame_id = child
+    translation = transform.transform.translation
+    translation.x, translation.y, translation.z = x, y, z
+    rotation = transform.transform.rotation
+    rotation.x, rotation.y, rotation.z, rotation.w = quaternion_from_yaw(wrap_angle(yaw))
+    return transform
+
+
+def laser_scan(stamp, frame_id: str, ranges: Sequence[float], angle_min: float,
+               angle_increment: float, range_min: float, range_max: float,
+               time_increment: float = 0.0, scan_time: float = 0.0,
+               seq: int = 0) -> LaserScan:
+    """Return a sensor_msgs/LaserScan of the given beams; ``angle_max`` follows from them.
+
+    Args:
+        stamp: the header stamp (a genpy or rospy Time).
+        frame_id: the laser's frame.
+        ranges: the readings (m), a sequence or array; NaN and inf are kept as they are.
+        angle_min, angle_increment: the first beam's angle and the spacing (rad).
+        range_min, range_max: the valid range (m).
+        time_increment, scan_time: the sensor's timing (s).
+        seq: the header's sequence number.
+
+    Returns:
+        The scan, ``angle_max = angle_min + (len(ranges) - 1) * angle_increment``, no
+        intensities.
+    """
+    values = np.asarray(ranges, dtype=np.float64).reshape(-1)
+    scan = LaserScan()
+    scan.header.seq = seq
+    scan.header.stamp = stamp
+    scan.header.frame_id = frame_id
+    scan.angle_min = angle_min
+    scan.angle_max = angle_min + (values.size - 1) * angle_increment
+    scan.angle_increment = angle_increment
+    scan.time_increment = time_increment
+    scan.scan_time = scan_time
+    scan.range_min = range_min
+    scan.range_max = range_max
+    scan.ranges = values.tolist()
+    return scan
