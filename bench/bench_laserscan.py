@@ -1,4 +1,4 @@
-"""Benchmark the laser nodes' per-scan processing and a whole-bag replay (issue 6).
+"""Benchmark the laser nodes' per-scan processing and a whole-bag replay.
 
     bash tools/rosenv python3 bench/bench_laserscan.py [--bag data/fer-bc-ground-floor.bag]
         [--scans 400] [--rates 10,20,40,80,160] [--no-replay]

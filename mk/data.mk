@@ -1,4 +1,4 @@
-# The stand-in fer-bc-ground-floor.bag (issue 4), its ground truth, the answer sheet.
+# The stand-in fer-bc-ground-floor.bag, its ground truth, the answer sheet, real laser logs.
 FER_BAG := $(DATA)/fer-bc-ground-floor.bag
 FER_BAG_SOURCES := tools/make_fer_bag.py $(wildcard src/$(PKG)/standins/fer/*.py) \
   src/$(PKG)/ros_io/bagio.py src/$(PKG)/ros_io/msgs.py src/$(PKG)/geometry.py

@@ -1,4 +1,4 @@
-# make demo, the RViz screenshots and the submission archive (issue 8).
+# make demo, the RViz screenshots and the submission archive.
 .PHONY: screenshots screenshot-fer screenshot-stage submission check-submission
 # RVIZ=1: RViz windows on $DISPLAY instead of an off-screen Xvfb.
 RVIZ ?= 0

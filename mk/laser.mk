@@ -1,4 +1,4 @@
-# Tasks 3 and 4 (issue 6): the laser nodes' benchmark on the FER stand-in bag.
+# Tasks 3 and 4: the laser nodes' benchmark on the FER stand-in bag.
 .PHONY: bench-laser
 
 bench-laser: $(DATA)/fer-bc-ground-floor.bag ## benchmark laserscan_to_points: per-scan cost vs laser_geometry + tf2, fastest lossless replay rate

@@ -1,4 +1,4 @@
-# Stage (issue 7): re-record the committed exploration bag with the package's simulator.
+# Stage: re-record the committed exploration bag with the package's simulator.
 # The bag and media/map_stage.png come from one autopilot run (tools/screenshot.py, under
 # its own master and Xvfb), so that the committed pair always matches.
 .PHONY: stage-bag

@@ -1,4 +1,4 @@
-# Task 2 (issue 5): the trajectory node alone on the FER bag.
+# Task 2: the trajectory node alone on the FER bag.
 .PHONY: trajectory
 TRAJECTORY_RATE ?= 1.0
 

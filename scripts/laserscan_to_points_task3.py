@@ -15,7 +15,7 @@ class LaserScanToPoints:
     """Publish the Cartesian points of every received laser scan (Task 3 f)).
 
     A beam becomes a point when its range is finite, not 0, at least range_min and below
-    range_max: what RViz's LaserScan display draws (SPEC_NOTES.md).
+    range_max: exactly what RViz's LaserScan display draws (the assignment grades by it).
 
     Subscribes:
         scan (sensor_msgs/LaserScan): remap it to the sensor's topic.

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """rostest: the map of the whole FER bag lies on its ground-truth walls (Task 4 h)).
 
-data/fer-bc-ground-floor.bag (made by `make data`, issue 4) is played whole with --clock
+data/fer-bc-ground-floor.bag (made by `make data`) is played whole with --clock
 at a high rate to laserscan_to_points.py with accumulate_points true and the default
 accumulate_every_n of 50. The final map must be exactly the scheduled scans (identical
 poses of the still start skipped) transformed by tf2 at their stamps, and its points must

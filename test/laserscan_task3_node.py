@@ -83,7 +83,7 @@ class TestTask3Node(unittest.TestCase):
             drawn = lt.laser_geometry_projection(scan)
             if scan.range_min == 0.0:
                 # laser_geometry keeps r == 0 when range_min is 0 (a point on the laser);
-                # the assignment drops no-return zeros (Task 4 c), SPEC_NOTES.md).
+                # the assignment drops no-return zeros (Task 4 c)).
                 drawn = drawn[np.hypot(drawn[:, 0], drawn[:, 1]) > 0.0]
             got = lt.marker_xy(marker)
             self.assertEqual(got.shape, drawn.shape, 'scan %d' % index)

@@ -6,8 +6,8 @@ The bag written here has a tf chain map -> odom -> base_link -> laser of three t
 between the tf ticks; its scans carry the tf1-era frame id '/laser'. The node under test
 runs with its default parameters. Every scan must give one marker in 'map' whose points
 are the independent projection of the scan transformed with tf2_geometry_msgs by tf2's own
-lookup_transform at the scan stamp, within 1e-6 m. Its stdout must be exactly the startup
-lines of SPEC_NOTES.md.
+lookup_transform at the scan stamp, within 1e-6 m. Its stdout must be exactly the four
+startup lines the assignment prescribes.
 """
 import os
 import shutil

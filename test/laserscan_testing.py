@@ -112,7 +112,7 @@ def reference_buffer(path):
 # ------------------------------------------------------------------------- references
 
 def reference_projection(scan):
-    """Return the (N, 2) laser-frame points of a scan, one beam at a time (SPEC_NOTES rule)."""
+    """Return the (N, 2) laser-frame points of a scan, one beam at a time (the display's rule)."""
     points = []
     for index, value in enumerate(scan.ranges):
         if math.isfinite(value) and value != 0.0 and scan.range_min <= value < scan.range_max:
@@ -356,7 +356,7 @@ STARTUP_LINES = [
 
 
 def startup_lines(fixed_frame_id='map', accumulate_points=False, accumulate_every_n=50):
-    """Return the four lines the Task 4 node must print first (SPEC_NOTES.md)."""
+    """Return the four lines the Task 4 node must print first, as the assignment words them."""
     return [STARTUP_LINES[0], STARTUP_LINES[1] % fixed_frame_id,
             STARTUP_LINES[2] % accumulate_points, STARTUP_LINES[3] % accumulate_every_n]
 

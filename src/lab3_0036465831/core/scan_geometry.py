@@ -2,8 +2,9 @@
 
 The rule for a valid beam is the one RViz's LaserScan display draws (laser_geometry keeps
 ``range_min <= r < range_max``), plus the assignment's "no return is exactly 0" filter
-(Task 4 c)); see SPEC_NOTES.md. A beam's angle is ``angle_min + i * angle_increment``
-(Task 3 d)), with ``i`` running over the ranges actually present in the message.
+(Task 4 c)): the points must match what the LaserScan display shows. A beam's angle is
+``angle_min + i * angle_increment`` (Task 3 d)), with ``i`` running over the ranges
+actually present in the message.
 """
 import math
 from typing import Sequence, Tuple

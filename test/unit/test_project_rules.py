@@ -1,0 +1,56 @@
+"""Rules the whole package keeps: a library without rospy, files that cite nothing outside."""
+import ast
+import os
+import re
+import subprocess
+
+import pytest
+
+TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+# Spelled in pieces, so that this file does not cite them itself.
+OUTSIDE_DOCUMENTS = re.compile(r'\b(SPEC|ROS)_NOTES\b|\bSTYLE\.md\b|\bissues? #?[0-9]+',
+                               re.IGNORECASE)
+
+
+def _library_modules():
+    library = os.path.join(TOP, 'src')
+    for folder, _, files in os.walk(library):
+        for name in files:
+            if name.endswith('.py'):
+                yield os.path.join(folder, name)
+
+
+def _text_files():
+    try:
+        listing = subprocess.run(['git', 'ls-files', '-z'], cwd=TOP, check=True,
+                                 capture_output=True).stdout.decode().split('\0')
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip('not a git checkout')
+    for name in listing:
+        path = os.path.join(TOP, name)
+        if name and os.path.isfile(path) and not os.path.islink(path):
+            with open(path, 'rb') as stream:
+                data = stream.read()
+            if b'\0' not in data:
+                yield name, data.decode('utf-8', errors='replace')
+
+
+def test_the_library_imports_no_rospy():
+    offenders = []
+    for path in _library_modules():
+        with open(path) as stream:
+            tree = ast.parse(stream.read(), path)
+        for node in ast.walk(tree):
+            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
+            if any(name.split('.')[0] == 'rospy' for name in names):
+                offenders.append('%s:%d' % (os.path.relpath(path, TOP), node.lineno))
+    assert offenders == [], 'rospy imported by the library (genpy has Time and Duration)'
+
+
+def test_no_file_cites_documents_or_issues_outside_the_package():
+    citing = ['%s:%d: %s' % (name, number, line.strip())
+              for name, text in _text_files() if name != 'test/unit/test_project_rules.py'
+              for number, line in enumerate(text.splitlines(), start=1)
+              if OUTSIDE_DOCUMENTS.search(line)]
+    assert citing == [], 'state the rule itself instead:\n' + '\n'.join(citing)
