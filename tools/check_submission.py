@@ -3,253 +3,17 @@
 
 Usage: python3 tools/check_submission.py [ARCHIVE]   (default: ./<package>.zip)
 
-The archive must hold exactly one folder, the Catkin package lab3_<JMBAG>, with the files
-the assignment's "Assignment submission" section lists (scripts in scripts/, RViz
-configurations in rviz/, bags in bags/, images and the answers in media/), what the package
-needs to build and run (package.xml, CMakeLists.txt, msg/, launch files, setup.py and the
-src/ library the scripts import, the Stage world), and nothing else: no build or devel
-folder, no archive inside, no duplicate files, no generated data beyond the listed bags.
-Each problem is printed on its own line naming the item; the exit status is 1 if any.
+The checklist and the checks are lab3_0036465831.reporting.submission's: exactly one
+folder, the Catkin package lab3_<JMBAG>, with every file the assignment's submission
+section lists, what the package needs to build and run, and nothing else. Each problem is
+printed on its own line naming the item; the exit status is 1 if any.
 """
 import argparse
-import fnmatch
-import hashlib
-import os
-import posixpath
-import re
-import stat
 import sys
-import tempfile
-import zipfile
 
-# What the assignment asks for, in the package's folders: (pattern, what it is).
-# Each pattern must match at least one file of the archive.
-REQUIRED = [
-    ('package.xml', 'the package manifest'),
-    ('CMakeLists.txt', 'the build file'),
-    ('msg/ChaserStatus.msg', 'the ChaserStatus message (Task 1 iv)'),
-    ('scripts/process_turtle_chase.py', 'the chase bag script (Task 1)'),
-    ('bags/chase_second_turtle*_processed.bag', 'a processed second-turtle chase bag (Task 1)'),
-    ('bags/chase_mouse*_processed.bag', 'a processed mouse chase bag (Task 1)'),
-    ('scripts/trajectory_visualization.py', 'the trajectory node (Task 2)'),
-    ('scripts/laserscan_to_points.py', 'the laser scan node (Task 4)'),
-    ('scripts/laserscan_to_points_task3.py', 'the Task 3 copy of the laser scan node'),
-    ('media/map_fer.png', 'the FER map screenshot (Task 4 h)'),
-    ('media/map_stage.png', 'the Stage map screenshot (Task 4 h)'),
-    ('bags/stage_exploration_*.bag', 'the Stage exploration bag (Task 4 h)'),
-    ('rviz/lab3.rviz', 'the RViz configuration (Task 4 f)'),
-    ('rviz/lab3_stage.rviz', 'the RViz configuration for Stage (Task 4 h)'),
-    ('media/answers.md', 'the written answers'),
-    ('launch/*.launch', 'the launch files'),
-    ('setup.py', 'the Python setup the scripts\' library needs'),
-    ('src/%(pkg)s/__init__.py', 'the library the scripts import'),
-]
-
-# What else may be in the package: the sources it needs to build and run.
-ALLOWED = [
-    'README.md',
-    'msg/*.msg',
-    'launch/*.launch',
-    'scripts/*.py',
-    'src/%(pkg)s/**/*.py',
-    'media/answers.pdf',
-    'media/*.png',
-    'worlds/*',
-]
-
-# Never in a submission, whatever the name (checked on every path component).
-FORBIDDEN_DIRS = {'build', 'devel', 'install', 'logs', '.ws', '.git', '__pycache__',
-                  '.pytest_cache', 'data', '.catkin_tools'}
-FORBIDDEN_SUFFIXES = ('.zip', '.tar', '.tgz', '.gz', '.bz2', '.xz', '.7z', '.rar', '.pyc',
-                      '.active', '.orig.bag', '~')
-
-# Topics each kind of bag must hold, exactly (assignment Task 1 v and Task 4 h).
-PROCESSED_TOPICS = {'/chaser/pose', '/chaser/status'}
-PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
-BAG_MAGIC = b'#ROSBAG V2.0'
-
-
-class SubmissionError(Exception):
-    """The archive cannot be read at all."""
-
-
-def _patterns(patterns, pkg):
-    return [p % {'pkg': pkg} for p in patterns]
-
-
-def match_path(name, pattern):
-    """Tell whether an archive path matches a pattern; ``*`` stays within one folder.
-
-    ``DIR/**/PATTERN`` matches PATTERN in DIR and in any of its subfolders.
-    """
-    if '/**/' in pattern:
-        top, leaf = pattern.split('/**/', 1)
-        folder, _, base = name.rpartition('/')
-        return ((folder == top or folder.startswith(top + '/'))
-                and fnmatch.fnmatchcase(base, leaf))
-    return (name.count('/') == pattern.count('/')) and fnmatch.fnmatchcase(name, pattern)
-
-
-def package_name_from_xml(xml_text):
-    match = re.search(r'<name>\s*([^<\s]+)\s*</name>', xml_text)
-    return match.group(1) if match else None
-
-
-def _cmake_requirements(cmake_text):
-    """Return the paths CMakeLists.txt installs by name (scripts and directories)."""
-    needed = []
-    for block in re.findall(r'catkin_install_python\s*\((.*?)\)', cmake_text, re.S):
-        needed += [w for w in block.split() if not w.isupper() and '$' not in w]
-    for block in re.findall(r'install\s*\(\s*DIRECTORY(.*?)DESTINATION', cmake_text, re.S):
-        needed += [w.rstrip('/') + '/' for w in block.split()]
-    for block in re.findall(r'add_message_files\s*\((.*?)\)', cmake_text, re.S):
-        needed += ['msg/' + w for w in block.split() if w.endswith('.msg')]
-    return needed
-
-
-def _launch_references(launch_text, pkg):
-    """Return the package sources a launch file names as $(find pkg)/path.
-
-    Paths into data/ (generated inputs) and bags/ (recording prefixes) are not sources and
-    are left out.
-    """
-    found = re.findall(r'\$\(find\s+%s\)/([^"\'\s<>]+)' % re.escape(pkg), launch_text)
-    return [p for p in found if p.split('/', 1)[0] not in ('data', 'bags')]
-
-
-def _bag_topics(data):
-    """Return the topics of a bag given as bytes, or None when rosbag is not importable."""
-    try:
-        import rosbag
-    except ImportError:
-        return None
-    with tempfile.NamedTemporaryFile(suffix='.bag') as tmp:
-        tmp.write(data)
-        tmp.flush()
-        try:
-            with rosbag.Bag(tmp.name) as bag:
-                return set(bag.get_type_and_topic_info().topics)
-        except Exception as err:  # rosbag raises many kinds on a broken file
-            raise ValueError(str(err) or type(err).__name__) from err
-
-
-def check_archive(path, check_bag_topics=True):
-    """Check the archive at path; return (problems, file count, package name)."""
-    try:
-        archive = zipfile.ZipFile(path)
-    except (OSError, zipfile.BadZipFile) as err:
-        raise SubmissionError('cannot read %s as a zip archive: %s' % (path, err)) from err
-    problems = []
-    with archive:
-        infos = [i for i in archive.infolist() if not i.is_dir()]
-        names = [i.filename for i in infos]
-        tops = {n.split('/', 1)[0] for n in archive.namelist()}
-        if len(tops) != 1 or any('/' not in n for n in names):
-            return (['layout: the archive must hold exactly one folder, the Catkin package '
-                     '(found at the top: %s)' % ', '.join(sorted(tops))], len(names), None)
-        top = tops.pop()
-        if not re.fullmatch(r'lab3_[0-9]{10}', top):
-            problems.append('layout: the package folder %r is not lab3_<10-digit JMBAG>' % top)
-        base = os.path.splitext(os.path.basename(path))[0]
-        if base != top:
-            problems.append('name: the archive %s.zip does not match its package %s'
-                            % (base, top))
-        rel = {}
-        for info in infos:
-            name = info.filename
-            inner = name[len(top) + 1:]
-            if name.startswith('/') or '..' in name.split('/') or '\\' in name:
-                problems.append('unsafe path: %s' % name)
-                continue
-            if inner in rel:
-                problems.append('duplicate: %s is in the archive twice' % inner)
-            rel[inner] = info
-        xml = archive.read(top + '/package.xml').decode('utf-8', 'replace') \
-            if 'package.xml' in rel else ''
-        pkg = package_name_from_xml(xml) or top
-        if xml and pkg != top:
-            problems.append('name: package.xml names %s but the folder is %s' % (pkg, top))
-
-        # Forbidden things first, so that they are not reported again as "extra".
-        bad = set()
-        for inner in rel:
-            parts = inner.split('/')
-            hit = FORBIDDEN_DIRS.intersection(parts[:-1])
-            if hit:
-                problems.append('forbidden: %s (a %s folder does not belong in a submission)'
-                                % (inner, sorted(hit)[0]))
-                bad.add(inner)
-            elif inner.endswith(FORBIDDEN_SUFFIXES):
-                problems.append('forbidden: %s (no archive or temporary file inside)' % inner)
-                bad.add(inner)
-
-        required = [(p % {'pkg': pkg}, what) for p, what in REQUIRED]
-        allowed = _patterns(ALLOWED, pkg) + [p for p, _ in required]
-        for pattern, what in required:
-            if not any(match_path(n, pattern) for n in rel):
-                problems.append('missing: %s (%s)' % (pattern, what))
-        for inner in sorted(rel):
-            if inner not in bad and not any(match_path(inner, p) for p in allowed):
-                problems.append('extra: %s (not in the submission checklist)' % inner)
-
-        digests = {}
-        for inner in sorted(rel):
-            data = archive.read(rel[inner])
-            if data and inner not in bad:
-                digests.setdefault(hashlib.sha256(data).hexdigest(), []).append(inner)
-            problems += _check_content(inner, rel[inner], data, check_bag_topics)
-            if inner == 'CMakeLists.txt':
-                for need in _cmake_requirements(data.decode('utf-8', 'replace')):
-                    if need.endswith('/'):
-                        ok = any(n.startswith(need) for n in rel)
-                    else:
-                        ok = need in rel
-                    if not ok:
-                        problems.append('missing: %s (CMakeLists.txt installs it)' % need)
-            if inner.startswith('launch/') and inner.endswith('.launch'):
-                for need in _launch_references(data.decode('utf-8', 'replace'), pkg):
-                    if need not in rel and not any(n.startswith(need.rstrip('/') + '/')
-                                                   for n in rel):
-                        problems.append('missing: %s (%s refers to it)' % (need, inner))
-        for same in digests.values():
-            if len(same) > 1:
-                problems.append('duplicate: %s have the same content' % ' and '.join(same))
-    return problems, len(names), top
-
-
-def _check_content(inner, info, data, check_bag_topics):
-    """Check one file's content and mode; return its problems."""
-    problems = []
-    if inner.startswith('scripts/') and inner.endswith('.py'):
-        mode = info.external_attr >> 16
-        if not mode & stat.S_IXUSR:
-            problems.append('mode: %s is not executable (chmod +x)' % inner)
-        if not data.startswith(b'#!/usr/bin/env python3'):
-            problems.append('shebang: %s does not start with #!/usr/bin/env python3' % inner)
-    if inner.endswith('.png') and not data.startswith(PNG_MAGIC):
-        problems.append('broken: %s is not a PNG image' % inner)
-    if inner.endswith('.bag'):
-        if not data.startswith(BAG_MAGIC):
-            problems.append('broken: %s is not a ROS bag' % inner)
-            return problems
-        if not check_bag_topics:
-            return problems
-        try:
-            topics = _bag_topics(data)
-        except ValueError as err:
-            problems.append('broken: %s cannot be read as a bag: %s' % (inner, err))
-            return problems
-        name = posixpath.basename(inner)
-        if topics is None:
-            pass
-        elif name.endswith('_processed.bag') and topics != PROCESSED_TOPICS:
-            problems.append('content: %s holds topics %s, not exactly %s'
-                            % (inner, sorted(topics), sorted(PROCESSED_TOPICS)))
-        elif name.startswith('stage_exploration') and (
-                len(topics) != 2 or '/tf' not in topics):
-            problems.append('content: %s holds topics %s, not only /tf and the LaserScan '
-                            'topic' % (inner, sorted(topics)))
-    return problems
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.reporting import package_info
+from lab3_0036465831.reporting.submission import check_archive
 
 
 def main(argv=None):
@@ -259,17 +23,10 @@ def main(argv=None):
     parser.add_argument('--no-bag-topics', action='store_true',
                         help='do not open the bags to check their topics')
     args = parser.parse_args(argv)
-    path = args.archive
-    if path is None:
-        try:
-            with open('package.xml', encoding='utf-8') as f:
-                path = '%s.zip' % package_name_from_xml(f.read())
-        except OSError:
-            print('check_submission: no archive given and no package.xml here', file=sys.stderr)
-            return 1
     try:
+        path = args.archive or '%s.zip' % package_info.package_name('package.xml')
         problems, count, top = check_archive(path, not args.no_bag_topics)
-    except SubmissionError as err:
+    except Lab3Error as err:
         print('check_submission: %s' % err, file=sys.stderr)
         return 1
     for line in problems:

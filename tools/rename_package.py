@@ -10,27 +10,22 @@ Makefile's `rename` target regenerates the bags that carry the message type's na
 """
 import argparse
 import os
-import re
 import subprocess
 import sys
+
+# The rename runs before any workspace is built (and renames the workspace's package), so
+# it reads the package's rules from this clone's library folder directly.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'src'))
+
+from lab3_0036465831.errors import Lab3Error  # noqa: E402
+from lab3_0036465831.reporting import package_info  # noqa: E402
 
 SKIP_DIRS = {'.git', '.ws', 'data', '__pycache__', '.pytest_cache'}
 
 
-class RenameError(Exception):
-    """A reason the rename cannot go ahead."""
-
-
 def current_name(root):
     """Return the package name declared in root/package.xml."""
-    try:
-        with open(os.path.join(root, 'package.xml'), encoding='utf-8') as f:
-            match = re.search(r'<name>\s*([^<\s]+)\s*</name>', f.read())
-    except OSError as err:
-        raise RenameError('cannot read package.xml in %s: %s' % (root, err.strerror)) from err
-    if not match:
-        raise RenameError('package.xml in %s has no <name>' % root)
-    return match.group(1)
+    return package_info.package_name(os.path.join(root, 'package.xml'))
 
 
 def package_files(root):
@@ -51,10 +46,8 @@ def package_files(root):
 
 def rename(root, jmbag):
     """Rename the package in root to lab3_<jmbag>; return (old name, new name, files changed)."""
-    if not re.fullmatch(r'[0-9]{10}', jmbag or ''):
-        raise RenameError('JMBAG must be exactly 10 digits, got %r' % (jmbag,))
+    new = package_info.package_for(jmbag)
     old = current_name(root)
-    new = 'lab3_%s' % jmbag
     if old == new:
         return old, new, 0
     changed = 0
@@ -90,7 +83,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         old, new, changed = rename(os.path.abspath(args.root), args.jmbag)
-    except RenameError as err:
+    except Lab3Error as err:
         print('rename_package: %s' % err, file=sys.stderr)
         return 1
     if old == new:

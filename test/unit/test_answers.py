@@ -77,7 +77,7 @@ def test_j_and_jmbag():
     assert answers.j_of('0012345600') == 100
     with pytest.raises(Lab3Error, match='not lab3_<JMBAG>'):
         answers.jmbag_from_package('lab2_0036465831x')
-    with pytest.raises(Lab3Error, match='must be digits'):
+    with pytest.raises(Lab3Error, match='must be exactly 10 digits'):
         answers.j_of('abc')
 
 

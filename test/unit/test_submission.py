@@ -11,7 +11,7 @@ TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 sys.path.insert(0, os.path.join(TOP, 'tools'))
 
 import check_submission  # noqa: E402
-import make_submission  # noqa: E402
+from lab3_0036465831.reporting import submission  # noqa: E402
 
 PKG = 'lab3_0012345678'
 SCRIPTS = ['process_turtle_chase.py', 'trajectory_visualization.py', 'laserscan_to_points.py',
@@ -75,7 +75,7 @@ def make_package(root):
     write(root, 'media/answers.md', '# Answers\n')
     for name, fill in (('map_fer.png', b'fer'), ('map_stage.png', b'stage')):
         with open(os.path.join(root, 'media', name), 'wb') as f:
-            f.write(check_submission.PNG_MAGIC + fill)
+            f.write(submission.PNG_MAGIC + fill)
     os.makedirs(os.path.join(root, 'bags'))
     for name in PROCESSED:  # names of different lengths: the bags differ
         write_bag(os.path.join(root, 'bags', name), ['/chaser/pose', '/chaser/status'])
@@ -102,8 +102,8 @@ def package(tmp_path):
 
 
 def build_and_check(root, out):
-    target, count = make_submission.build(root, out)
-    problems, checked, top = check_submission.check_archive(target)
+    target, count = submission.build(root, out)
+    problems, checked, top = submission.check_archive(target)
     return target, count, problems, checked, top
 
 
@@ -131,7 +131,7 @@ def test_the_pictures_in_media_go_in(package, tmp_path):
     pictures = ['media/tf_tree_fer.png', 'media/tf_tree_stage.png', 'media/chase_mouse.png']
     for index, name in enumerate(pictures):
         with open(os.path.join(package, name), 'wb') as f:
-            f.write(check_submission.PNG_MAGIC + b'picture %d' % index)
+            f.write(submission.PNG_MAGIC + b'picture %d' % index)
     target, _, problems, _, _ = build_and_check(package, str(tmp_path / 'out'))
     assert problems == []
     with zipfile.ZipFile(target) as archive:
@@ -196,10 +196,10 @@ def rezip(source, target, add=(), drop=(), rename=None):
     (('media/map_fer.png', b'GIF89a', 0o644), 'duplicate: media/map_fer.png'),
 ])
 def test_each_wrong_item_is_named(package, tmp_path, add, expected):
-    target, _ = make_submission.build(package, str(tmp_path / 'out'))
+    target, _ = submission.build(package, str(tmp_path / 'out'))
     name, data, mode = add
     bad = rezip(target, str(tmp_path / (PKG + '.zip')), add=[(PKG + '/' + name, data, mode)])
-    problems, _, _ = check_submission.check_archive(bad)
+    problems, _, _ = submission.check_archive(bad)
     assert any(p.startswith(expected) for p in problems), problems
 
 
@@ -220,19 +220,19 @@ def test_a_broken_png_or_bag_is_named(package, tmp_path):
 
 
 def test_layout_and_name_problems(package, tmp_path):
-    target, _ = make_submission.build(package, str(tmp_path / 'out'))
+    target, _ = submission.build(package, str(tmp_path / 'out'))
     loose = rezip(target, str(tmp_path / 'loose.zip'), rename=lambda n: n[len(PKG) + 1:])
-    problems, _, _ = check_submission.check_archive(loose)
+    problems, _, _ = submission.check_archive(loose)
     assert problems and problems[0].startswith('layout:')
     renamed = str(tmp_path / 'lab3_0000000000.zip')
     shutil.copy(target, renamed)
-    problems, _, _ = check_submission.check_archive(renamed)
+    problems, _, _ = submission.check_archive(renamed)
     assert any(p.startswith('name:') for p in problems)
 
 
 def test_the_command_line_fails_on_a_bad_archive(package, tmp_path, capsys):
     os.unlink(os.path.join(package, 'media', 'map_stage.png'))
-    target, _ = make_submission.build(package, str(tmp_path / 'out'))
+    target, _ = submission.build(package, str(tmp_path / 'out'))
     assert check_submission.main([target]) == 1
     assert 'missing: media/map_stage.png' in capsys.readouterr().out
     assert check_submission.main([str(tmp_path / 'nothing.zip')]) == 1
@@ -240,7 +240,7 @@ def test_the_command_line_fails_on_a_bad_archive(package, tmp_path, capsys):
 
 
 def test_this_package_builds_a_complete_submission(tmp_path):
-    target, count = make_submission.build(TOP, str(tmp_path))
-    problems, checked, top = check_submission.check_archive(target)
+    target, count = submission.build(TOP, str(tmp_path))
+    problems, checked, top = submission.check_archive(target)
     assert problems == [], '\n'.join(problems)
     assert count == checked

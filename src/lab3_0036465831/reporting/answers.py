@@ -8,40 +8,14 @@ still) and the JMBAG: every value and command line built from those, nothing typ
 from __future__ import annotations
 
 import math
-import re
 from typing import List, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.geometry import compose_transforms, yaw_from_quaternion
+from lab3_0036465831.reporting.package_info import (  # noqa: F401 (read here by tools)
+    j_of, jmbag_from_package, package_name)
 from lab3_0036465831.reporting.bag_facts import SCAN_TYPE, BagFacts
 from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
-
-
-def jmbag_from_package(name: str) -> str:
-    """Return the JMBAG in a package name ``lab3_<JMBAG>``."""
-    match = re.fullmatch(r'lab3_([0-9]{2,})', name)
-    if not match:
-        raise Lab3Error('package name %r is not lab3_<JMBAG>' % name)
-    return match.group(1)
-
-
-def j_of(jmbag: str) -> int:
-    """Return j, the last two digits of the JMBAG plus 100 (Task 3 c)."""
-    if not re.fullmatch(r'[0-9]{2,}', jmbag):
-        raise Lab3Error('JMBAG must be digits, got %r' % jmbag)
-    return int(jmbag[-2:]) + 100
-
-
-def package_name(package_xml: str) -> str:
-    """Return the <name> of a package.xml."""
-    try:
-        with open(package_xml, encoding='utf-8') as stream:
-            match = re.search(r'<name>\s*([^<\s]+)\s*</name>', stream.read())
-    except OSError as err:
-        raise Lab3Error('cannot read %s: %s' % (package_xml, err.strerror)) from err
-    if not match:
-        raise Lab3Error('%s has no <name>' % package_xml)
-    return match.group(1)
 
 
 def _number(value: float) -> str:
