@@ -12,7 +12,7 @@
    - per point: the assignment's loop (angle += increment), one PointStamped per valid
      beam through tf2_geometry_msgs.do_transform_point, one Point each.
    The ratios to the node are printed, and the node's own split (numpy / Point list).
-2. Whole-bag replay: a master on a free port, laserscan_to_points.py (per-scan mode, so
+2. Whole-bag replay: a private master (ros_io.session), laserscan_to_points.py (per-scan mode, so
    every scan must give one marker) fed by ``rosbag play --clock -r R --hz 100R`` for each
    rate in turn, a fresh node per rate; a scan counts as delivered when a marker with its
    stamp arrives. Reports the highest rate that drops no scan, and the node's CPU time per
@@ -22,13 +22,15 @@ import argparse
 import math
 import os
 import signal
-import socket
-import struct
 import subprocess
 import sys
 import threading
 import time
 import warnings
+
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io.msgs import header_stamp
+from lab3_0036465831.ros_io.session import Session
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
 DEFAULT_BAG = os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag')
@@ -166,12 +168,6 @@ def bench_per_scan(bag_path, count, repeats):
 
 # ------------------------------------------------------------------------ replay part
 
-def _free_port():
-    with socket.socket() as probe:
-        probe.bind(('localhost', 0))
-        return probe.getsockname()[1]
-
-
 def _cpu_seconds(pid):
     """Return the user + system CPU seconds of a process (Linux /proc)."""
     with open('/proc/%d/stat' % pid) as stream:
@@ -190,7 +186,7 @@ class _StampCounter:
                                            queue_size=None, buff_size=1 << 24)
 
     def _callback(self, message):
-        stamp = struct.unpack_from('<II', message._buff, 4)
+        stamp = header_stamp(message._buff)
         with self.lock:
             self.stamps.add(stamp)
 
@@ -219,17 +215,10 @@ def _wait(condition, timeout):
 
 def bench_replay(bag_path, rates):
     """Replay the whole bag at increasing rates; print drops per rate and the best rate."""
-    port = _free_port()
-    env = dict(os.environ, ROS_MASTER_URI='http://localhost:%d' % port)
-    os.environ['ROS_MASTER_URI'] = env['ROS_MASTER_URI']
-    master = subprocess.Popen(['roscore', '-p', str(port)], stdin=subprocess.DEVNULL,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    try:
-        import rosgraph
+    # A private master (with /use_sim_time set), stopped with everything it started.
+    with Session(display=False, sim_time=True) as session:
         import rospy
-        if not _wait(lambda: rosgraph.is_master_online(env['ROS_MASTER_URI']), 20):
-            raise RuntimeError('the master on port %d did not start' % port)
-        rosgraph.Master('/bench').setParam('/use_sim_time', True)
+        env = session.env
         rospy.init_node('bench_laserscan', disable_signals=True)
         scans, total = _mappable_scan_count(bag_path)
         print('Whole-bag replay of %s (%d scans, %d before the last /tf), per-scan mode, one '
@@ -249,9 +238,6 @@ def bench_replay(bag_path, rates):
             print('  no rate tried replayed the bag without drops')
         else:
             print('  highest rate without a dropped scan: -r %g' % best)
-    finally:
-        master.terminate()
-        master.wait(20)
 
 
 def _replay_once(bag_path, rate, total, env, name):
@@ -315,7 +301,7 @@ def main(argv=None):
         bench_per_scan(args.bag, args.scans, args.repeats)
         if not args.no_replay:
             bench_replay(args.bag, rates)
-    except (RuntimeError, OSError, subprocess.SubprocessError) as err:
+    except (Lab3Error, RuntimeError, OSError, subprocess.SubprocessError) as err:
         print('bench_laserscan.py: %s' % err, file=sys.stderr)
         return 1
     return 0

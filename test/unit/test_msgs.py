@@ -54,3 +54,24 @@ def test_a_latched_header_survives_the_bag_and_a_plain_one_stays_unlatched(tmp_p
     assert headers['/tf_static']['message_definition'] == TFMessage._full_text.encode()
     assert headers['/scan']['latching'] == b'0'
     assert headers['/scan']['type'] == b'sensor_msgs/LaserScan'
+
+
+def test_marker_points_and_stamp_are_read_from_the_serialized_bytes():
+    from io import BytesIO
+
+    from geometry_msgs.msg import Point
+    from visualization_msgs.msg import Marker
+
+    from lab3_0036465831.ros_io.msgs import header_stamp, marker_points
+    marker = Marker(type=Marker.POINTS, ns='points', text='', mesh_resource='')
+    marker.header.frame_id = 'map'
+    marker.header.stamp = genpy.Time(12, 345)
+    marker.points = [Point(x=i * 0.5, y=-i, z=0.25) for i in range(7)]
+    buff = BytesIO()
+    marker.serialize(buff)
+    points = marker_points(buff.getvalue())
+    assert points.shape == (7, 3)
+    assert points[:, 0] == pytest.approx([i * 0.5 for i in range(7)])
+    assert points[:, 1] == pytest.approx([-i for i in range(7)])
+    assert points[:, 2] == pytest.approx([0.25] * 7)
+    assert header_stamp(buff.getvalue()) == (12, 345)

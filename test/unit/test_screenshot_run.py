@@ -4,10 +4,9 @@ import os
 import subprocess
 import sys
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
-sys.path.insert(0, os.path.join(TOP, 'tools'))
+from lab3_0036465831.reporting import rviz_image
 
-import screenshot  # noqa: E402
+TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 
 
 def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
@@ -23,7 +22,7 @@ def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
         capture_output=True, text=True, timeout=240, stdin=subprocess.DEVNULL)
     assert done.returncode == 0, done.stderr[-2000:]
     assert 'Wrote' in done.stdout and 'map points' in done.stdout
-    assert screenshot.map_frame_problems(screenshot.load_png(str(out))) == []
+    assert rviz_image.map_frame_problems(rviz_image.load_png(str(out))) == []
     bags = glob.glob(str(prefix) + '_*.bag')
     assert len(bags) == 1 and not old.exists(), 'the new recording replaces the old one'
     with rosbag.Bag(bags[0]) as bag:

@@ -2,15 +2,12 @@
 import colorsys
 import math
 import os
-import sys
 
 import pytest
 import yaml
 
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
-sys.path.insert(0, os.path.join(TOP, 'tools'))
-
-import screenshot  # noqa: E402
+from lab3_0036465831.reporting import rviz_image  # noqa: E402
 from script_constants import script_constant  # noqa: E402
 from lab3_0036465831.standins.fer.floorplan import ground_floor  # noqa: E402
 from lab3_0036465831.standins.stage.world import load_world  # noqa: E402
@@ -101,7 +98,7 @@ def test_the_view_frames_the_whole_map(name, extent):
     view = load(name)['Visualization Manager']['Views']['Current']
     # The 3D view's size in pixels, as measured on the committed screenshot.
     png = os.path.join(TOP, 'media', CONFIGS[name][3])
-    _, _, width, height = screenshot.frame_stats(screenshot.load_png(png))['view']
+    _, _, width, height = rviz_image.frame_stats(rviz_image.load_png(png))['view']
     half_w = width / 2.0 / view['Scale']
     half_h = height / 2.0 / view['Scale']
     corners = extent()

@@ -1,12 +1,17 @@
-"""Building the messages and connection headers that the package writes into bags.
+"""Building the messages and connection headers the package writes; reading raw markers.
 
 The FER mission, the CARMEN import, the chase recordings and the tests' own bags all write
 laser scans, planar transforms and latched topics; they build them here. No rospy: stamps
 are ``genpy.Time`` (``rospy.Time`` is a subclass and works as well).
+
+Tools that watch the nodes' markers subscribe with ``rospy.AnyMsg`` and read the few fields
+they need straight from the serialized bytes: deserializing a map of 10^5 points in Python
+on every update would take more CPU than the nodes they watch.
 """
 from __future__ import annotations
 
-from typing import Dict, Sequence
+import struct
+from typing import Dict, Sequence, Tuple
 
 import numpy as np
 from geometry_msgs.msg import TransformStamped
@@ -98,3 +103,22 @@ def laser_scan(stamp, frame_id: str, ranges: Sequence[float], angle_min: float,
     scan.range_max = range_max
     scan.ranges = values.tolist()
     return scan
+
+
+def header_stamp(buff: bytes) -> Tuple[int, int]:
+    """Return (secs, nsecs) of the header stamp of a serialized message that starts with one.
+    """
+    return struct.unpack_from('<II', buff, 4)
+
+
+def marker_points(buff: bytes) -> np.ndarray:
+    """Return the (N, 3) float64 points of a serialized visualization_msgs/Marker."""
+    offset = 12                                     # header seq, stamp
+    for _ in range(2):                              # header.frame_id, ns
+        (length,) = struct.unpack_from('<I', buff, offset)
+        offset += 4 + length
+    # id, type, action; pose and scale; color; lifetime; frame_locked
+    offset += 3 * 4 + 10 * 8 + 4 * 4 + 2 * 4 + 1
+    (count,) = struct.unpack_from('<I', buff, offset)
+    offset += 4
+    return np.frombuffer(buff, '<f8', count * 3, offset).reshape(count, 3)
