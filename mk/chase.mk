@@ -6,6 +6,7 @@ CHASE_DURATION := 60
 CHASE_SECOND_TURTLE := chase_second_turtle_2023-11-05-16-11-59
 CHASE_MOUSE := chase_mouse_2023-11-05-16-41-59
 CHASE_GENERATOR := tools/make_chase_bags.py src/$(PKG)/standins/chase_recording.py \
+  src/$(PKG)/standins/turtlesim_model.py \
   src/$(PKG)/geometry.py src/$(PKG)/ros_io/msgs.py
 CHASE_PROCESSOR := scripts/process_turtle_chase.py src/$(PKG)/core/chase.py \
   src/$(PKG)/ros_io/bagio.py

@@ -1,11 +1,9 @@
-"""A faithful turtlesim and a Lab 2 chaser, to make chase recordings without turtlesim.
+"""Lab 2 chase recordings made without turtlesim: the chaser, the target, the recorder.
 
 turtlesim is not packaged for Debian 12 and the Lab 2 bags are not at hand, so this module
 simulates what ``rosbag record`` would have captured during a Lab 2 chase:
 
-- turtlesim's ``Turtle::update`` every 16 ms (62.5 Hz): turn, then move, clamp at the walls
-  (0 .. 11.088889 on both axes), publish the pose even when still; the turtle stops 1 s
-  after its last ``cmd_vel``;
+- turtlesim itself (:mod:`turtlesim_model`): its turtles move and publish their poses;
 - the Lab 2 chaser: turtle1 steered towards the target by a proportional controller, one
   ``/turtle1/cmd_vel`` per received ``/turtle1/pose``;
 - the target: turtle2 driven by scripted teleop_twist_keyboard key presses
@@ -19,31 +17,19 @@ import heapq
 import io
 import math
 import random
-import struct
 import time
 from typing import Iterator, NamedTuple, Optional, Tuple
 
 import genpy
-import genpy.dynamic
 from geometry_msgs.msg import Point, Pose2D, PoseStamped, Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
 from std_msgs.msg import Header
 
 from lab3_0036465831.geometry import wrap_angle
-
-#: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
-WORLD_SIZE = 499.0 / 45.0
-SPAWN_POSITION = (WORLD_SIZE / 2.0, WORLD_SIZE / 2.0)
-UPDATE_PERIOD = 0.016
-COMMAND_TIMEOUT = 1.0
-
-POSE_TYPE = 'turtlesim/Pose'
-POSE_MD5SUM = '863b248d5016ca62ea2e895ae5265cf9'
-POSE_DEFINITION = ('float32 x\nfloat32 y\nfloat32 theta\n\n'
-                   'float32 linear_velocity\nfloat32 angular_velocity\n')
-_POSE_LAYOUT = struct.Struct('<5f')
-_TWIST_LAYOUT = struct.Struct('<6d')
+from lab3_0036465831.standins.turtlesim_model import (  # noqa: F401 (the recording's terms)
+    POSE_DEFINITION, POSE_LAYOUT, POSE_MD5SUM, POSE_TYPE, SPAWN_POSITION,
+    UPDATE_PERIOD, WORLD_SIZE, Turtle, pose_class, twist_bytes)
 
 SESSION_KINDS = ('second_turtle', 'mouse')
 #: Target topic of each session kind.
@@ -68,16 +54,6 @@ MOUSE_EVENT_PERIOD = 1.0 / 60.0
 _EPOCH_2023_11_05_14 = calendar.timegm((2023, 11, 5, 14, 0, 0))
 _TURTLESIM_SOURCE = '/tmp/binarydeb/ros-noetic-turtlesim-0.10.2/src/turtlesim/'
 
-_pose_class = None
-
-
-def pose_class() -> type:
-    """Return the real turtlesim/Pose class, generated without the turtlesim package."""
-    global _pose_class
-    if _pose_class is None:
-        _pose_class = genpy.dynamic.generate_dynamic(POSE_TYPE, POSE_DEFINITION)[POSE_TYPE]
-    return _pose_class
-
 
 class Record(NamedTuple):
     """One message as the recorder writes it."""
@@ -100,41 +76,6 @@ def bag_name(kind: str, seed: int) -> str:
     """Name the raw recording as ``rosbag record -o chase_<kind>`` does (in UTC)."""
     stamp = time.strftime('%Y-%m-%d-%H-%M-%S', time.gmtime(session_start(kind, seed)))
     return 'chase_%s_%s.bag' % (kind, stamp)
-
-
-class Turtle:
-    """One turtle of turtlesim, in world coordinates (x right, y up)."""
-
-    def __init__(self, x: float, y: float, theta: float) -> None:
-        self.x = x
-        self.y = y
-        self.theta = theta
-        self.linear = 0.0
-        self.angular = 0.0
-        self._last_command_time = -math.inf
-
-    def command(self, linear: float, angular: float, now: float) -> None:
-        """Take a cmd_vel (linear.x, angular.z) received at ``now``."""
-        self.linear = linear
-        self.angular = angular
-        self._last_command_time = now
-
-    def update(self, now: float, dt: float) -> bool:
-        """Advance by ``dt`` as turtlesim's Turtle::update; return whether it hit a wall."""
-        if now - self._last_command_time > COMMAND_TIMEOUT:
-            self.linear = 0.0
-            self.angular = 0.0
-        self.theta = wrap_angle(self.theta + self.angular * dt)
-        x = self.x + math.cos(self.theta) * self.linear * dt
-        y = self.y + math.sin(self.theta) * self.linear * dt
-        hit_wall = x < 0.0 or x > WORLD_SIZE or y < 0.0 or y > WORLD_SIZE
-        self.x = min(max(x, 0.0), WORLD_SIZE)
-        self.y = min(max(y, 0.0), WORLD_SIZE)
-        return hit_wall
-
-    def pose_bytes(self) -> bytes:
-        """Serialize the turtlesim/Pose it publishes (float32 fields)."""
-        return _POSE_LAYOUT.pack(self.x, self.y, self.theta, abs(self.linear), self.angular)
 
 
 def chaser_command(chaser: Tuple[float, float, float],
@@ -255,11 +196,6 @@ class _Teleop:
                 return now, 'k'
         self.next_event = now + TELEOP_REPEAT_PERIOD * self._rng.uniform(0.9, 1.1)
         return now, teleop_key(turtle, self._waypoint)
-
-
-def _twist_bytes(linear: float, angular: float) -> bytes:
-    """Serialize a geometry_msgs/Twist with linear.x and angular.z set."""
-    return _TWIST_LAYOUT.pack(linear, 0.0, 0.0, 0.0, 0.0, angular)
 
 
 def _log_record(stamp_s: float, seq: int, level: int, name: str, text: str, file: str,
@@ -394,7 +330,7 @@ class _ChaseSession:
         linear, angular = TELEOP_KEYS[key]
         self._turtle2.command(linear * TELEOP_SPEED, angular * TELEOP_TURN, now)
         self._emit(now, '/turtle2/cmd_vel', Twist,
-                   _twist_bytes(linear * TELEOP_SPEED, angular * TELEOP_TURN))
+                   twist_bytes(linear * TELEOP_SPEED, angular * TELEOP_TURN))
 
     def _move_mouse(self, _: float) -> None:
         now, x, y = self._mouse.advance()
@@ -439,16 +375,16 @@ class _ChaseSession:
             data = turtle.pose_bytes()
             self._emit(publish_time, '/%s/pose' % name, pose_class(), data)
             if name == 'turtle2':
-                self._chaser_target = _POSE_LAYOUT.unpack(data)[:2]
+                self._chaser_target = POSE_LAYOUT.unpack(data)[:2]
         return publish_time
 
     def _run_chaser(self, pose_time: float) -> None:
         """The chaser node's /turtle1/pose callback: one cmd_vel towards the target."""
         if not self._chaser_started or self._chaser_target is None:
             return
-        x, y, theta = _POSE_LAYOUT.unpack(self._turtle1.pose_bytes())[:3]
+        x, y, theta = POSE_LAYOUT.unpack(self._turtle1.pose_bytes())[:3]
         linear, angular = chaser_command((x, y, theta), self._chaser_target)
         command_time = pose_time + self._rng.uniform(0.0003, 0.0012)
-        self._emit(command_time, '/turtle1/cmd_vel', Twist, _twist_bytes(linear, angular))
+        self._emit(command_time, '/turtle1/cmd_vel', Twist, twist_bytes(linear, angular))
         # turtlesim applies it at its next update.
         self._turtle1_command = (linear, angular, command_time)
