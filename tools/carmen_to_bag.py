@@ -5,30 +5,14 @@ Usage: python3 tools/carmen_to_bag.py LOG OUT.bag [--max-range M] [--angle-min-d
                                       [--angle-increment-deg D] [--topic /scan_front]
 
 The bag has fer-bc-ground-floor.bag's structure (tf map -> base_link -> laser, LaserScan on
-/scan_front in frame laser, no return = 0.0); see lab3_0036465831/carmen.py. Run it through
-the workspace: `bash tools/rosenv python3 tools/carmen_to_bag.py LOG OUT.bag`.
+/scan_front in frame laser, no return = 0.0); see lab3_0036465831/standins/carmen.py.
+Run it through the workspace: `bash tools/rosenv python3 tools/carmen_to_bag.py LOG OUT.bag`.
 """
 import argparse
-import math
 import sys
 
-from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.standins import carmen
 from lab3_0036465831.errors import Lab3Error
-
-
-def convert(log_path: str, bag_path: str, max_range=None, angle_min_deg=-90.0,
-            angle_increment_deg=None, topic='/scan_front') -> dict:
-    """Read the log, write the bag (atomically); return the write summary plus the log's."""
-    log = carmen.read_log(log_path)
-    increment = None if angle_increment_deg is None else math.radians(angle_increment_deg)
-    with bagio.atomic_bag_writer(bag_path) as bag:
-        summary = carmen.write_bag(bag, log, max_range=max_range,
-                                   angle_min=math.radians(angle_min_deg),
-                                   angle_increment=increment, topic=topic)
-    summary.update(reordered=log.reordered, dropped=log.dropped,
-                   beams=int(log.ranges.shape[1]))
-    return summary
 
 
 def _positive(text: str) -> float:
@@ -57,8 +41,8 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 1
     try:
-        summary = convert(args.log, args.output, args.max_range, args.angle_min_deg,
-                          args.angle_increment_deg, args.topic)
+        summary = carmen.convert(args.log, args.output, args.max_range, args.angle_min_deg,
+                                 args.angle_increment_deg, args.topic)
     except Lab3Error as err:
         print('carmen_to_bag.py: %s' % err, file=sys.stderr)
         return 1

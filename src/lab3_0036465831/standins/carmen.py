@@ -25,6 +25,7 @@ import numpy as np
 
 from lab3_0036465831.standins.fer import mission
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.frames import canonical_topic
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
@@ -218,3 +219,22 @@ def write_bag(bag, log: LaserLog, max_range: Optional[float] = None,
     return {'scans': int(times.size), 'messages': 1 + 2 * int(times.size),
             'max_range': max_range, 'no_return': int(np.count_nonzero(no_return)),
             'start': float(times[0]), 'end': float(times[-1])}
+
+
+def convert(log_path: str, bag_path: str, max_range: Optional[float] = None,
+            angle_min_deg: float = -90.0, angle_increment_deg: Optional[float] = None,
+            topic: str = mission.SCAN_TOPIC) -> dict:
+    """Read a log and write its bag (atomically): the command line of carmen_to_bag.py.
+
+    Angles are in degrees here, as the command line takes them. Returns :func:`write_bag`'s
+    summary plus the log's: reordered, dropped, beams.
+    """
+    log = read_log(log_path)
+    increment = None if angle_increment_deg is None else math.radians(angle_increment_deg)
+    with bagio.atomic_bag_writer(bag_path) as bag:
+        summary = write_bag(bag, log, max_range=max_range,
+                            angle_min=math.radians(angle_min_deg),
+                            angle_increment=increment, topic=topic)
+    summary.update(reordered=log.reordered, dropped=log.dropped,
+                   beams=int(log.ranges.shape[1]))
+    return summary

@@ -15,13 +15,17 @@ The mission is deterministic: the same seed gives the same bag, byte for byte.
 from __future__ import annotations
 
 import math
+import os
+import time
 from typing import Iterator, NamedTuple, Tuple
 
 import genpy
 import numpy as np
 
 from lab3_0036465831.geometry import rotate_translate
-from lab3_0036465831.standins.fer import raycast
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins.fer import floorplan, raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
@@ -287,3 +291,38 @@ def write_bag(bag, data: MissionData, start_time: float = START_TIME) -> int:
         bag.write(topic, message, stamp, connection_header=header)
         count += 1
     return count
+
+
+def generate(output: str, seed: int = 3) -> dict:
+    """Write the stand-in bag and its ground truth beside it; return a summary.
+
+    Beside ``output`` go ``<stem>.walls.json`` (the floor plan's segments and kinds) and
+    ``<stem>.png`` (the floor plan drawn north up; resolution and origin in the JSON), each
+    written to a temporary name and renamed when complete.
+
+    Returns:
+        messages, scans, duration (s of mission), raycast_s and write_s (s it took).
+
+    Raises:
+        Lab3Error: the output's folder does not exist, or the bag cannot be written.
+    """
+    directory = os.path.dirname(os.path.abspath(output))
+    if not os.path.isdir(directory):  # before a minute of work, not after it
+        raise Lab3Error('output directory does not exist: %s' % directory)
+    plan = floorplan.ground_floor()
+    trajectory = mission()
+    started = time.monotonic()
+    data = simulate(plan, trajectory, seed=seed)
+    simulated = time.monotonic()
+    with bagio.atomic_bag_writer(output) as bag:
+        count = write_bag(bag, data)
+    written = time.monotonic()
+    image, info = floorplan.render(plan)
+    image_file = floorplan.image_path(output)
+    info['file'] = os.path.basename(image_file)
+    image.save(image_file + '.tmp.png')
+    os.replace(image_file + '.tmp.png', image_file)
+    floorplan.save_floorplan(plan, floorplan.floorplan_path(output), image=info)
+    return {'messages': count, 'scans': data.scan_times.size,
+            'duration': trajectory.duration, 'raycast_s': simulated - started,
+            'write_s': written - simulated}
