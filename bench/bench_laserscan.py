@@ -24,7 +24,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 import warnings
 
@@ -176,23 +175,23 @@ def _cpu_seconds(pid):
 
 
 class _StampCounter:
-    """Distinct header stamps of the markers on /points, read from the raw bytes."""
+    """Distinct header stamps of the markers on /points, read from the raw bytes.
+
+    ``set.add`` and ``len`` of a set are single atomic steps in CPython, so the callback
+    thread and the counting thread need no lock.
+    """
 
     def __init__(self):
         import rospy
-        self.lock = threading.Lock()
         self.stamps = set()
         self.subscriber = rospy.Subscriber('/points', rospy.AnyMsg, self._callback,
                                            queue_size=None, buff_size=1 << 24)
 
     def _callback(self, message):
-        stamp = header_stamp(message._buff)
-        with self.lock:
-            self.stamps.add(stamp)
+        self.stamps.add(header_stamp(message._buff))
 
     def count(self):
-        with self.lock:
-            return len(self.stamps)
+        return len(self.stamps)
 
 
 def _mappable_scan_count(bag_path):
