@@ -18,6 +18,7 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.geometry import quaternion_from_yaw
 from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world, world_argument
 from lab3_0036465831.standins.stage.wall_timer import WallTimer
@@ -203,7 +204,7 @@ def _odometry(stamp, pose):
 
 def _quaternion(yaw):
     """Return the quaternion of a rotation by ``yaw`` about z."""
-    return Quaternion(0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+    return Quaternion(*quaternion_from_yaw(yaw))
 
 
 if __name__ == '__main__':
