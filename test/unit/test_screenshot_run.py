@@ -42,3 +42,14 @@ def test_a_failed_run_leaves_the_old_screenshot_and_says_why(tmp_path):
     assert done.returncode == 1
     assert 'no bag' in done.stderr and 'Traceback' not in done.stderr
     assert out.read_bytes() == b'the old screenshot'
+
+
+def test_the_stage_run_needs_the_world_it_is_to_explore(tmp_path):
+    out = tmp_path / 'map_stage.png'
+    done = subprocess.run(
+        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'stage', '--out', str(out),
+         '--world', str(tmp_path / 'missing.world')],
+        capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert done.returncode == 1
+    assert 'no world file' in done.stderr and 'Traceback' not in done.stderr
+    assert not out.exists()
