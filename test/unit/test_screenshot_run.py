@@ -4,6 +4,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from lab3_0036465831.reporting import rviz_image
 
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
@@ -32,24 +34,18 @@ def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
     assert not glob.glob(str(tmp_path / '.*.new.png'))
 
 
-def test_a_failed_run_leaves_the_old_screenshot_and_says_why(tmp_path):
-    out = tmp_path / 'map_fer.png'
+@pytest.mark.parametrize('what, option, missing, reason', [
+    ('fer', '--bag', 'missing.bag', 'no bag'),
+    ('stage', '--world', 'missing.world', 'no world file'),
+])
+def test_a_failed_run_leaves_the_old_screenshot_and_says_why(
+        tmp_path, what, option, missing, reason):
+    out = tmp_path / ('map_%s.png' % what)
     out.write_bytes(b'the old screenshot')
     done = subprocess.run(
-        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'fer', '--out', str(out),
-         '--bag', str(tmp_path / 'missing.bag')],
+        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), what, '--out', str(out),
+         option, str(tmp_path / missing)],
         capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
     assert done.returncode == 1
-    assert 'no bag' in done.stderr and 'Traceback' not in done.stderr
+    assert reason in done.stderr and 'Traceback' not in done.stderr
     assert out.read_bytes() == b'the old screenshot'
-
-
-def test_the_stage_run_needs_the_world_it_is_to_explore(tmp_path):
-    out = tmp_path / 'map_stage.png'
-    done = subprocess.run(
-        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'stage', '--out', str(out),
-         '--world', str(tmp_path / 'missing.world')],
-        capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
-    assert done.returncode == 1
-    assert 'no world file' in done.stderr and 'Traceback' not in done.stderr
-    assert not out.exists()
