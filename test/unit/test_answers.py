@@ -13,7 +13,7 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.standins.fer.mission import planar_transform
+from lab3_0036465831.ros_io.msgs import planar_transform
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 
@@ -77,7 +77,7 @@ def test_j_and_jmbag():
     assert answers.j_of('0012345600') == 100
     with pytest.raises(Lab3Error, match='not lab3_<JMBAG>'):
         answers.jmbag_from_package('lab2_0036465831x')
-    with pytest.raises(Lab3Error, match='must be digits'):
+    with pytest.raises(Lab3Error, match='must be exactly 10 digits'):
         answers.j_of('abc')
 
 

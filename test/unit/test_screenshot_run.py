@@ -4,10 +4,11 @@ import os
 import subprocess
 import sys
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
-sys.path.insert(0, os.path.join(TOP, 'tools'))
+import pytest
 
-import screenshot  # noqa: E402
+from lab3_0036465831.reporting import rviz_image
+
+TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 
 
 def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
@@ -23,7 +24,7 @@ def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
         capture_output=True, text=True, timeout=240, stdin=subprocess.DEVNULL)
     assert done.returncode == 0, done.stderr[-2000:]
     assert 'Wrote' in done.stdout and 'map points' in done.stdout
-    assert screenshot.map_frame_problems(screenshot.load_png(str(out))) == []
+    assert rviz_image.map_frame_problems(rviz_image.load_png(str(out))) == []
     bags = glob.glob(str(prefix) + '_*.bag')
     assert len(bags) == 1 and not old.exists(), 'the new recording replaces the old one'
     with rosbag.Bag(bags[0]) as bag:
@@ -33,13 +34,18 @@ def test_a_short_stage_run_gives_a_map_frame_and_a_two_topic_bag(tmp_path):
     assert not glob.glob(str(tmp_path / '.*.new.png'))
 
 
-def test_a_failed_run_leaves_the_old_screenshot_and_says_why(tmp_path):
-    out = tmp_path / 'map_fer.png'
+@pytest.mark.parametrize('what, option, missing, reason', [
+    ('fer', '--bag', 'missing.bag', 'no bag'),
+    ('stage', '--world', 'missing.world', 'no world file'),
+])
+def test_a_failed_run_leaves_the_old_screenshot_and_says_why(
+        tmp_path, what, option, missing, reason):
+    out = tmp_path / ('map_%s.png' % what)
     out.write_bytes(b'the old screenshot')
     done = subprocess.run(
-        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), 'fer', '--out', str(out),
-         '--bag', str(tmp_path / 'missing.bag')],
+        [sys.executable, os.path.join(TOP, 'tools', 'screenshot.py'), what, '--out', str(out),
+         option, str(tmp_path / missing)],
         capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
     assert done.returncode == 1
-    assert 'no bag' in done.stderr and 'Traceback' not in done.stderr
+    assert reason in done.stderr and 'Traceback' not in done.stderr
     assert out.read_bytes() == b'the old screenshot'

@@ -1,6 +1,7 @@
 """The stand-in fer-bc-ground-floor.bag: a robot mission through the floor plan, as a bag.
 
-What the course's bag holds (SPEC_NOTES.md, "The course's provided bag"), made up:
+What the course's bag holds, as far as the assignment tells (a real robot's mission, its
+localization in tf, a scan topic not called ``scan``, invalid returns exactly 0), made up:
 - ``/tf``: ``map -> base_link``, the localization solution, at 50 Hz;
 - ``/tf_static``: ``base_link -> laser``, the laser's fixed mount, latched;
 - ``/scan_front``: a Hokuyo-like 2D laser (1081 beams over 270 degrees, 40 Hz, 30 m), frame
@@ -14,13 +15,20 @@ The mission is deterministic: the same seed gives the same bag, byte for byte.
 from __future__ import annotations
 
 import math
-from typing import Dict, Iterator, NamedTuple, Tuple
+import os
+import time
+from typing import Iterator, NamedTuple, Tuple
 
+import genpy
 import numpy as np
 
-from lab3_0036465831.standins.fer import raycast
+from lab3_0036465831.geometry import rotate_translate
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.standins.fer import floorplan, raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
+from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
 FIXED_FRAME = 'map'
 BASE_FRAME = 'base_link'
@@ -163,11 +171,12 @@ def mission(waypoints=WAYPOINTS, still_start: float = STILL_START,
 
 
 def laser_poses(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Return the laser's (B, 2) positions and (B,) headings for base_link poses."""
-    cos_yaw = np.cos(yaw)
-    sin_yaw = np.sin(yaw)
-    origins = np.column_stack([x + LASER_OFFSET[0] * cos_yaw - LASER_OFFSET[1] * sin_yaw,
-                               y + LASER_OFFSET[0] * sin_yaw + LASER_OFFSET[1] * cos_yaw])
+    """Return the laser's (B, 2) positions and (B,) headings for base_link poses.
+
+    The headings are ``yaw + LASER_YAW`` as given (not wrapped): the ray caster wraps what
+    it compares.
+    """
+    origins = np.column_stack(rotate_translate(LASER_OFFSET[0], LASER_OFFSET[1], yaw, x, y))
     return origins, yaw + LASER_YAW
 
 
@@ -234,50 +243,11 @@ def simulate(plan: FloorPlan, trajectory: Trajectory, seed: int = 3,
     return MissionData(tf_times, tf_poses, scan_times, scan_ranges)
 
 
-def connection_header(topic: str, message_class, callerid: str,
-                      latching: bool = False) -> Dict[str, str]:
-    """Return the full connection header ``rosbag record`` stores for a publisher of a topic.
-
-    ``rosbag play`` re-latches a topic only when its header says ``latching: 1``, and it
-    needs the whole header then (ROS_NOTES.md).
-    """
-    return {
-        'topic': topic,
-        'type': message_class._type,
-        'md5sum': message_class._md5sum,
-        'message_definition': message_class._full_text,
-        'callerid': callerid,
-        'latching': '1' if latching else '0',
-    }
-
-
-def planar_transform(stamp, parent: str, child: str, x: float, y: float, z: float,
-                     yaw: float):
-    """Return a geometry_msgs/TransformStamped of a planar pose (yaw about z).
-
-    The yaw is wrapped to [-pi, pi), so the quaternion's w is never negative.
-    """
-    from geometry_msgs.msg import TransformStamped
-
-    yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
-    transform = TransformStamped()
-    transform.header.stamp = stamp
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    transform.transform.rotation.z = math.sin(yaw / 2.0)
-    transform.transform.rotation.w = math.cos(yaw / 2.0)
-    return transform
-
-
 def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[tuple]:
     """Yield ``(topic, message, record time, connection header)`` in record-time order.
 
     Every message is stamped with its record time (the bag's serialization time).
     """
-    import rospy
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
 
@@ -287,7 +257,7 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
         TF_TOPIC: connection_header(TF_TOPIC, TFMessage, CALLERIDS[TF_TOPIC]),
         SCAN_TOPIC: connection_header(SCAN_TOPIC, LaserScan, CALLERIDS[SCAN_TOPIC]),
     }
-    start = rospy.Time.from_sec(start_time)
+    start = genpy.Time.from_sec(start_time)
     static = TFMessage([planar_transform(start, BASE_FRAME, LASER_FRAME, *LASER_OFFSET,
                                          LASER_YAW)])
     yield TF_STATIC_TOPIC, static, start, headers[TF_STATIC_TOPIC]
@@ -298,7 +268,7 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
     order = np.lexsort((kinds, events))
     sequence = 0
     for event in order:
-        stamp = start + rospy.Duration.from_sec(float(events[event]))
+        stamp = start + genpy.Duration.from_sec(float(events[event]))
         index = int(indices[event])
         if kinds[event] == 0:
             x, y, yaw = data.tf_poses[index]
@@ -306,18 +276,10 @@ def bag_messages(data: MissionData, start_time: float = START_TIME) -> Iterator[
                                                   float(x), float(y), 0.0, float(yaw))])
             yield TF_TOPIC, message, stamp, headers[TF_TOPIC]
         else:
-            scan = LaserScan()
-            scan.header.seq = sequence
-            scan.header.stamp = stamp
-            scan.header.frame_id = LASER_FRAME
-            scan.angle_min = ANGLE_MIN
-            scan.angle_max = ANGLE_MIN + (BEAM_COUNT - 1) * ANGLE_INCREMENT
-            scan.angle_increment = ANGLE_INCREMENT
-            scan.time_increment = TIME_INCREMENT
-            scan.scan_time = SCAN_TIME
-            scan.range_min = RANGE_MIN
-            scan.range_max = RANGE_MAX
-            scan.ranges = data.scan_ranges[index].tolist()
+            scan = laser_scan(stamp, LASER_FRAME, data.scan_ranges[index], ANGLE_MIN,
+                              ANGLE_INCREMENT, RANGE_MIN, RANGE_MAX,
+                              time_increment=TIME_INCREMENT, scan_time=SCAN_TIME,
+                              seq=sequence)
             sequence += 1
             yield SCAN_TOPIC, scan, stamp, headers[SCAN_TOPIC]
 
@@ -329,3 +291,38 @@ def write_bag(bag, data: MissionData, start_time: float = START_TIME) -> int:
         bag.write(topic, message, stamp, connection_header=header)
         count += 1
     return count
+
+
+def generate(output: str, seed: int = 3) -> dict:
+    """Write the stand-in bag and its ground truth beside it; return a summary.
+
+    Beside ``output`` go ``<stem>.walls.json`` (the floor plan's segments and kinds) and
+    ``<stem>.png`` (the floor plan drawn north up; resolution and origin in the JSON), each
+    written to a temporary name and renamed when complete.
+
+    Returns:
+        messages, scans, duration (s of mission), raycast_s and write_s (s it took).
+
+    Raises:
+        Lab3Error: the output's folder does not exist, or the bag cannot be written.
+    """
+    directory = os.path.dirname(os.path.abspath(output))
+    if not os.path.isdir(directory):  # before a minute of work, not after it
+        raise Lab3Error('output directory does not exist: %s' % directory)
+    plan = floorplan.ground_floor()
+    trajectory = mission()
+    started = time.monotonic()
+    data = simulate(plan, trajectory, seed=seed)
+    simulated = time.monotonic()
+    with bagio.atomic_bag_writer(output) as bag:
+        count = write_bag(bag, data)
+    written = time.monotonic()
+    image, info = floorplan.render(plan)
+    image_file = floorplan.image_path(output)
+    info['file'] = os.path.basename(image_file)
+    image.save(image_file + '.tmp.png')
+    os.replace(image_file + '.tmp.png', image_file)
+    floorplan.save_floorplan(plan, floorplan.floorplan_path(output), image=info)
+    return {'messages': count, 'scans': data.scan_times.size,
+            'duration': trajectory.duration, 'raycast_s': simulated - started,
+            'write_s': written - simulated}
