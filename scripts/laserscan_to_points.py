@@ -2,11 +2,13 @@
 """Task 4: laser scans transformed into the fixed frame, optionally accumulated into a map."""
 import rospy
 import tf2_ros
-from sensor_msgs.msg import LaserScan
+from rospy.numpy_msg import numpy_msg
+from sensor_msgs.msg import LaserScan, PointCloud2
 from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.frames import normalize_frame_id
-from lab3_0036465831.ros_io.markers import make_points_marker, points_from_xy
+from lab3_0036465831.ros_io.markers import make_points_marker
+from lab3_0036465831.ros_io.point_cloud import XYZCloud
 from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transform_points
 from lab3_0036465831.core.point_map import PointMap
 from lab3_0036465831.core.scan_geometry import ScanProjector
@@ -14,6 +16,12 @@ from lab3_0036465831.core.scan_geometry import ScanProjector
 POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
+# tf2's default cache keeps 10 s. A node that falls behind a fast replay (a busy machine,
+# a -r 40 playback) still has its scans queued in the sockets, and looks each one up at its
+# own stamp: with 10 s, those lookups fail as "extrapolation into the past" although the
+# transforms came. The socket buffers hold minutes of scans; two minutes of transforms
+# cost a few MB.
+TF_CACHE_TIME = rospy.Duration(120.0)
 
 
 def _as_bool(value):
@@ -46,6 +54,8 @@ class LaserScanToPoints:
             accumulated point per grid cell of this size (m).
         ~max_points (int, 0): beyond the assignment; when > 0, bound the accumulated
             points, dropping the oldest (with one warning).
+        ~publish_cloud (bool, False): beyond the assignment; also publish the marker's
+            points as a sensor_msgs/PointCloud2 on points_cloud.
 
     Subscribes:
         scan (sensor_msgs/LaserScan): remap it to the sensor's topic.
@@ -54,6 +64,8 @@ class LaserScanToPoints:
     Publishes:
         points (visualization_msgs/Marker): a POINTS marker in the fixed frame, from the
             scan callback.
+        points_cloud (sensor_msgs/PointCloud2): with ~publish_cloud, the same points
+            (x, y, z float32) with the marker's header, after each marker.
 
     Without accumulation every scan is shown, even one from an unchanged pose: the
     identical-pose rule of Task 4 g) belongs to the accumulation.
@@ -73,12 +85,13 @@ class LaserScanToPoints:
             self.accumulate_every_n = 1
         self.point_map = PointMap(_number_param('~voxel_size', 0.0, float),
                                   _number_param('~max_points', 0, int))
+        self.publish_cloud = _as_bool(rospy.get_param('~publish_cloud', False))
         print('Starting the LaserScan to points node.', flush=True)
         print('fixed_frame_id: %s' % self.fixed_frame_id, flush=True)
         print('accumulate_points: %s' % self.accumulate_points, flush=True)
         print('accumulate_every_n: %d' % self.accumulate_every_n, flush=True)
         # Task 4 b)
-        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_buffer = tf2_ros.Buffer(cache_time=TF_CACHE_TIME)
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.projector = ScanProjector()
         # Task 4 e): persistent; its stamp starts at 0, earlier than any scan.
@@ -87,11 +100,21 @@ class LaserScanToPoints:
         self.scans_since_start = 0
         self.previous_pose = None
         self.max_points_warned = False
-        # One scan per marker: room for bursts (a busy RViz); a map marker can be megabytes.
-        self.points_publisher = rospy.Publisher(
-            'points', Marker, queue_size=10 if self.accumulate_points else 100)
-        self.scan_subscriber = rospy.Subscriber('scan', LaserScan, self.scan_callback,
-                                                queue_size=100, buff_size=1 << 22)
+        # One scan per marker: room for bursts of a fast replay or a busy subscriber; a map
+        # marker can be megabytes, and each one replaces the previous.
+        queue_size = 10 if self.accumulate_points else 1000
+        self.points_publisher = rospy.Publisher('points', Marker, queue_size=queue_size)
+        self.points_cloud = XYZCloud()
+        self.cloud_publisher = None
+        if self.publish_cloud:
+            self.cloud_publisher = rospy.Publisher('points_cloud', PointCloud2,
+                                                   queue_size=queue_size)
+        # The ranges arrive as numpy arrays (genpy's deserialize_numpy), not a Python float
+        # per beam. No queue bound: rospy would drop all but the newest scans of each read
+        # from the socket (up to buff_size bytes) whenever the node lags, and every scan
+        # counts for the map (and for the every-n schedule).
+        self.scan_subscriber = rospy.Subscriber('scan', numpy_msg(LaserScan), self.scan_callback,
+                                                queue_size=None, buff_size=1 << 22)
 
     def scan_callback(self, scan):
         """Transform the scan's points into the fixed frame and publish the marker."""
@@ -134,13 +157,17 @@ class LaserScanToPoints:
             self._accumulate(x, y)
         else:
             # Task 4 e): only the latest scan is shown.
-            self.points_marker.points = points_from_xy(x, y)
+            self.points_marker.points.clear()
+            self.points_marker.points.extend_xy(x, y)
         self.points_publisher.publish(self.points_marker)
+        if self.cloud_publisher is not None:
+            self.points_cloud.set_points(self.points_marker.header, self.points_marker.points.xyz)
+            self.cloud_publisher.publish(self.points_cloud)
 
     def _accumulate(self, x, y):
         """Append the new points to the map marker, within the optional extras' bounds."""
         keep, drop_oldest = self.point_map.add(x, y)
-        self.points_marker.points.extend(points_from_xy(x[keep], y[keep]))
+        self.points_marker.points.extend_xy(x[keep], y[keep])
         if drop_oldest:
             del self.points_marker.points[:drop_oldest]
             if not self.max_points_warned:

@@ -4,7 +4,7 @@ import rospy
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.ros_io.markers import make_points_marker, points_from_xy
+from lab3_0036465831.ros_io.markers import make_points_marker
 from lab3_0036465831.core.scan_geometry import ScanProjector
 
 POINT_SCALE = 0.04  # m
@@ -40,7 +40,8 @@ class LaserScanToPoints:
                                       scan.range_min, scan.range_max)
         # Task 3 f): the frame id and the stamp come from the scan: copy its whole header.
         self.points_marker.header = scan.header
-        self.points_marker.points = points_from_xy(x, y)
+        self.points_marker.points.clear()
+        self.points_marker.points.extend_xy(x, y)
         self.points_publisher.publish(self.points_marker)
 
 

@@ -8,6 +8,7 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.frames import normalize_frame_id
+from lab3_0036465831.ros_io.markers import ArrayMarker
 from lab3_0036465831.core.trajectory import path_publish_due, plan_trajectory_step
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
@@ -54,8 +55,10 @@ class TrajectoryVisualization:
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
         # Task 2 j): the marker persists between timer callbacks; its stamp starts at
-        # rospy.Time(0), earlier than any transform (Task 2 i).
-        self.trajectory_marker = Marker()
+        # rospy.Time(0), earlier than any transform (Task 2 i). An ArrayMarker keeps its
+        # points in one numpy array and publishes them in one block: the strip grows by a
+        # point per lookup, and genpy would re-serialise it point by point every time.
+        self.trajectory_marker = ArrayMarker()
         self.trajectory_marker.header.stamp = rospy.Time(0)
         self.trajectory_marker.ns = 'robot_trajectory'
         self.trajectory_marker.id = 0
