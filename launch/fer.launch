@@ -22,6 +22,7 @@
   <arg name="accumulate_every_n" default="50" doc="with accumulation, process every n-th scan"/>
   <arg name="voxel_size" default="0.0" doc="beyond the assignment: keep one map point per cell of this size (m); 0: off"/>
   <arg name="max_points" default="0" doc="beyond the assignment: bound on the map points; 0: unbounded"/>
+  <arg name="publish_cloud" default="false" doc="beyond the assignment: also publish the points as a sensor_msgs/PointCloud2 on points_cloud"/>
   <arg name="rviz" default="false" doc="start RViz with rviz/lab3.rviz"/>
   <arg name="rviz_config" default="$(find lab3_0036465831)/rviz/lab3.rviz" doc="RViz configuration"/>
 
@@ -54,6 +55,7 @@
     <param name="accumulate_every_n" value="$(arg accumulate_every_n)"/>
     <param name="voxel_size" value="$(arg voxel_size)"/>
     <param name="max_points" value="$(arg max_points)"/>
+    <param name="publish_cloud" value="$(arg publish_cloud)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>

@@ -18,6 +18,8 @@
        doc="record /tf and /base_scan (rosbag record -o stage_exploration); the run ends when the autopilot is done"/>
   <arg name="bag_prefix" default="$(find lab3_0036465831)/bags/stage_exploration"
        doc="rosbag record -o prefix of the recording"/>
+  <arg name="publish_cloud" default="false"
+       doc="beyond the assignment: the map also as a sensor_msgs/PointCloud2 on points_cloud"/>
 
   <!-- Stage sets it too; set here so that every node starts on the simulator's clock. -->
   <param name="/use_sim_time" value="true"/>
@@ -44,6 +46,7 @@
     <param name="fixed_frame_id" value="odom"/>
     <param name="accumulate_points" value="true"/>
     <param name="accumulate_every_n" value="1"/>
+    <param name="publish_cloud" value="$(arg publish_cloud)"/>
   </node>
 
   <node if="$(arg autopilot)" pkg="lab3_0036465831" type="autopilot.py" name="autopilot"

@@ -24,3 +24,11 @@ def test_fer_launch_default_scan_topic_is_the_fer_bags():
     nodes, params = _nodes('fer.launch', [])
     assert ['scan', '/scan_front'] in nodes['laserscan_to_points'].remap_args
     assert params['/laserscan_to_points/fixed_frame_id'].value == 'map'
+
+
+@pytest.mark.parametrize('launch', ['fer.launch', 'stage.launch'])
+def test_publish_cloud_is_off_unless_asked(launch):
+    _, params = _nodes(launch, [])
+    assert params['/laserscan_to_points/publish_cloud'].value is False
+    _, params = _nodes(launch, ['publish_cloud:=true'])
+    assert params['/laserscan_to_points/publish_cloud'].value is True
