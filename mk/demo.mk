@@ -3,7 +3,7 @@
 # RVIZ=1: RViz windows on $DISPLAY instead of an off-screen Xvfb.
 RVIZ ?= 0
 SCREENSHOT_OPTS := $(if $(filter 1 true yes,$(RVIZ)),--visible,)
-SHOT_FER_RATE ?= 3
+SHOT_FER_RATE ?= 10
 SHOT_STAGE_DURATION ?= 75
 SHOT_STAGE_SPEEDUP ?= 4
 

@@ -13,7 +13,7 @@ case "${RVIZ:-0}" in
   1|true|yes) rviz_opts=(--visible); rviz_note="RViz windows on $DISPLAY" ;;
   *) rviz_note="RViz off-screen (Xvfb, software GL)" ;;
 esac
-FER_RATE="${FER_RATE:-3}"
+FER_RATE="${FER_RATE:-10}"
 STAGE_DURATION="${STAGE_DURATION:-75}"
 STAGE_SPEEDUP="${STAGE_SPEEDUP:-4}"
 total=6

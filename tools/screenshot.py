@@ -642,8 +642,8 @@ def main(argv=None):
         if name == 'fer':
             one.add_argument('--bag', default=os.path.join(TOP, 'data',
                                                            'fer-bc-ground-floor.bag'))
-            one.add_argument('--rate', type=float, default=3.0,
-                             help='rosbag play rate (default 3)')
+            one.add_argument('--rate', type=float, default=10.0,
+                             help='rosbag play rate (default 10)')
         else:
             # 75 s covers the world and keeps the recording under 4 MB (about 50 kB/s).
             one.add_argument('--duration', type=float, default=75.0,
