@@ -1,7 +1,7 @@
 """Benchmark laserscan_to_points.py: per-scan cost, map publishing, fast replays, a live map.
 
     bash tools/rosenv python3 bench/bench_laserscan.py [--bag data/fer-bc-ground-floor.bag]
-        [--scans 400] [--repeats 5] [--rates 10,20,40,80] [--runs 3] [--map-points 1000000]
+        [--scans 400] [--repeats 5] [--rates 20,40,80] [--runs 3] [--map-points 1000000]
         [--live-seconds 25] [--live-hz 10] [--no-replay] [--no-live]
 
 Everything compared is measured side by side in one run; the load average of the machine
@@ -638,7 +638,7 @@ def main(argv=None):
     parser.add_argument('--repeats', type=int, default=5, help='timed rounds (best is kept)')
     parser.add_argument('--map-points', type=int, default=1000000,
                         help='points of the map whose publishing is timed')
-    parser.add_argument('--rates', default='10,20,40,80',
+    parser.add_argument('--rates', default='20,40,80',
                         help='comma-separated rosbag play rates of the replays')
     parser.add_argument('--runs', type=int, default=3, help='replays per rate')
     parser.add_argument('--live-seconds', type=float, default=25.0,

@@ -1,6 +1,6 @@
-# Tasks 3 and 4 (issue 6): the laser nodes' benchmark on the FER stand-in bag.
+# Tasks 3 and 4: the laser nodes' benchmark on the FER stand-in bag.
 .PHONY: bench-laser
 
-bench-laser: $(DATA)/fer-bc-ground-floor.bag ## benchmark laserscan_to_points: per-scan cost vs laser_geometry + tf2, fastest lossless replay rate
+bench-laser: $(DATA)/fer-bc-ground-floor.bag ## benchmark laserscan_to_points: per-scan cost vs the numpy floor, map publish cost, replays at -r 20, 40, 80, a live 1M-point map
 	@[ -f $(WS)/devel/setup.bash ] || $(MAKE) --no-print-directory setup
 	$(RUN) python3 bench/bench_laserscan.py --bag $(DATA)/fer-bc-ground-floor.bag
