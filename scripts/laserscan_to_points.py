@@ -94,7 +94,9 @@ class LaserScanToPoints:
         self.tf_buffer = tf2_ros.Buffer(cache_time=TF_CACHE_TIME)
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.projector = ScanProjector()
-        # Task 4 e): persistent; its stamp starts at 0, earlier than any scan.
+        # Task 4 e): persistent; its stamp starts at 0, earlier than any scan. Its points
+        # are used as the list of Points (cleared, appended to), held as one numpy array
+        # that is published in one write (ros_io.markers.ArrayMarker).
         self.points_marker = make_points_marker(POINT_SCALE, POINT_COLOR)
         self.points_marker.header.frame_id = self.lookup_fixed_frame
         self.scans_since_start = 0
@@ -104,7 +106,7 @@ class LaserScanToPoints:
         # marker can be megabytes, and each one replaces the previous.
         queue_size = 10 if self.accumulate_points else 1000
         self.points_publisher = rospy.Publisher('points', Marker, queue_size=queue_size)
-        self.points_cloud = XYZCloud()
+        self.points_cloud = XYZCloud() if self.publish_cloud else None
         self.cloud_publisher = None
         if self.publish_cloud:
             self.cloud_publisher = rospy.Publisher('points_cloud', PointCloud2,
@@ -167,6 +169,7 @@ class LaserScanToPoints:
     def _accumulate(self, x, y):
         """Append the new points to the map marker, within the optional extras' bounds."""
         keep, drop_oldest = self.point_map.add(x, y)
+        # Task 4 g): keep the points of earlier scans; append the new ones to the marker.
         self.points_marker.points.extend_xy(x[keep], y[keep])
         if drop_oldest:
             del self.points_marker.points[:drop_oldest]
