@@ -17,10 +17,10 @@ POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
 # tf2's default cache keeps 10 s. A node that falls behind a fast replay (a busy machine,
-# a -r 40 playback) still has its scans queued in the sockets, and looks each one up at its
+# a -r 40 playback) still has its scans waiting in the socket, and looks each one up at its
 # own stamp: with 10 s, those lookups fail as "extrapolation into the past" although the
-# transforms came. The socket buffers hold minutes of scans; two minutes of transforms
-# cost a few MB.
+# transforms came. A socket holds tens of MB (a minute and more of a 40 Hz laser's scans);
+# two minutes of transforms cost a few MB. Lookups, timeout and restart rule are unchanged.
 TF_CACHE_TIME = rospy.Duration(120.0)
 
 
@@ -113,8 +113,9 @@ class LaserScanToPoints:
                                                    queue_size=queue_size)
         # The ranges arrive as numpy arrays (genpy's deserialize_numpy), not a Python float
         # per beam. No queue bound: rospy would drop all but the newest scans of each read
-        # from the socket (up to buff_size bytes) whenever the node lags, and every scan
-        # counts for the map (and for the every-n schedule).
+        # from the socket whenever the node lags, and every scan counts for the map (and
+        # for the every-n schedule). What waits stays in the socket; one read is at most
+        # buff_size bytes.
         self.scan_subscriber = rospy.Subscriber('scan', numpy_msg(LaserScan), self.scan_callback,
                                                 queue_size=None, buff_size=1 << 22)
 
