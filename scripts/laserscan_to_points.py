@@ -92,7 +92,10 @@ class LaserScanToPoints:
         print('accumulate_every_n: %d' % self.accumulate_every_n, flush=True)
         # Task 4 b)
         self.tf_buffer = tf2_ros.Buffer(cache_time=TF_CACHE_TIME)
-        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        # tcp_nodelay: a transform message is small, and Nagle's algorithm may hold it back
+        # for tens of ms while the scan that needs it waits out its 0.2 s of sim time (10 ms
+        # of wall time in a -r 20 replay).
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, tcp_nodelay=True)
         self.projector = ScanProjector()
         # Task 4 e): persistent; its stamp starts at 0, earlier than any scan. Its points
         # are used as the list of Points (cleared, appended to), held as one numpy array
