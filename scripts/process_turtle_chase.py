@@ -16,10 +16,6 @@ import struct
 import sys
 import time
 
-import genmsg
-import genpy
-import genpy.dynamic
-
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.core import chase
 from lab3_0036465831.reporting import chase_plot
@@ -35,24 +31,14 @@ ChaseResult = collections.namedtuple(
     'ChaseResult', 'distance duration average_velocity written output_path pose_count')
 
 
-def _message_class(connection) -> type:
-    """Build the genpy class of a connection's type from the bag's own definition."""
-    try:
-        return genpy.dynamic.generate_dynamic(connection.datatype,
-                                              connection.msg_def)[connection.datatype]
-    except (genmsg.InvalidMsgSpec, genmsg.MsgGenerationException, genmsg.MsgNotFound,
-            genpy.MessageException, KeyError, ValueError) as err:
-        raise Lab3Error('cannot decode the type %s of topic %s from its definition in the '
-                        'bag: %s' % (connection.datatype, connection.topic, err)) from err
-
-
 def _position_readers(connections) -> dict:
     """Map (topic, md5sum) of each connection to a reader of its positions."""
     readers = {}
     for connection in connections:
         key = (connection.topic, connection.md5sum)
         if key not in readers:
-            readers[key] = chase.position_reader(_message_class(connection), connection.topic)
+            readers[key] = chase.position_reader(bagio.message_class(connection),
+                                                 connection.topic)
     return readers
 
 
@@ -66,7 +52,7 @@ class _PoseWriter:
 
     def __init__(self, out_bag, pose_connection) -> None:
         self._bag = out_bag
-        self._pose_class = _message_class(pose_connection)
+        self._pose_class = bagio.message_class(pose_connection)
         self._pose_header = {'topic': OUTPUT_POSE_TOPIC, 'type': pose_connection.datatype,
                              'md5sum': pose_connection.md5sum,
                              'message_definition': pose_connection.msg_def}
@@ -126,7 +112,7 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
     """
     warn = warn or (lambda text: None)
     output_path = chase.processed_bag_path(bag_path)
-    with bagio.open_bag_streaming(bag_path) as bag:
+    with bagio.open_bag(bag_path, warn) as bag:
         chaser_connections = bagio.bag_connections(bag, [CHASER_POSE_TOPIC])
         if bagio.count_messages(bag, chaser_connections) == 0:
             raise Lab3Error('%s has no %s messages (the chaser turtle pose); topics in it: %s'
@@ -204,16 +190,15 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     progress = _ProgressBar(sys.stderr)
-
-    def warn(text: str) -> None:
-        progress.close()
-        print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
-
+    # Warnings are about the results: shown with them, or not at all when an error is the
+    # one line the run ends with.
+    warnings = []
     try:
         recorder = chase_plot.ChaseRecorder() if args.plot else None
         if args.plot:
             chase_plot.plot_format(args.plot)  # a bad name fails before the bag is read
-        result = process_turtle_chase(args.bag, args.target_topic, progress, warn, recorder)
+        result = process_turtle_chase(args.bag, args.target_topic, progress, warnings.append,
+                                      recorder)
         if args.plot:
             chase_plot.write_chase_plot(recorder, args.plot, args.bag, args.target_topic)
     except Lab3Error as err:
@@ -225,6 +210,8 @@ def main(argv=None) -> int:
         print('process_turtle_chase.py: interrupted; no output bag written', file=sys.stderr)
         return 130
     progress.close()
+    for text in warnings:
+        print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
     for line in chase.report_lines(args.bag, args.target_topic, result.distance,
                                    result.duration, result.average_velocity, result.written,
                                    result.output_path):

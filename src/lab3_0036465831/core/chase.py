@@ -140,9 +140,15 @@ class ChaseTracker:
 
 
 def processed_bag_path(path: str) -> str:
-    """Name the output bag: ``<input without .bag>_processed.bag`` beside the input."""
-    stem = path[:-len('.bag')] if path.endswith('.bag') else path
-    return stem + '_processed.bag'
+    """Name the output bag: ``<input without .bag>_processed.bag`` beside the input.
+
+    A recording that ``rosbag record`` did not get to close is ``NAME.bag.active``; its
+    processed bag is ``NAME_processed.bag`` too.
+    """
+    for suffix in ('.bag.active', '.bag'):
+        if path.endswith(suffix):
+            return path[:-len(suffix)] + '_processed.bag'
+    return path + '_processed.bag'
 
 
 def report_lines(bag_arg: str, target_topic: str, distance: float, duration: float,

@@ -1,32 +1,112 @@
-"""Reading and writing bags safely: clear errors for bad input, never a half-written file."""
-import bisect
-import bz2
+"""Reading and writing bags safely: one clear error for a bad bag, never a half-written file.
+
+Every bag reader of the package (process_turtle_chase.py, make_answers.py and the answer
+sheet, bag_to_map.py, the benches) opens bags here and nowhere else::
+
+    from lab3_0036465831.ros_io import bagio
+
+    with bagio.open_bag(path) as bag:                  # a BagReader
+        for topic, message, t in bag.read_messages(topics=['/tf', '/scan']):
+            ...
+
+The API:
+
+- ``open_bag(path, warn=None) -> BagReader`` (``open_bag_streaming`` is the same).
+  ``BagReader`` reads like ``rosbag.Bag`` does: ``read_messages(topics=None,
+  start_time=None, end_time=None, raw=False, return_connection_header=False)`` (same
+  order, same tuples; ``raw=True`` gives ``(datatype, data, md5sum, pytype)``),
+  ``get_type_and_topic_info(topic_filters=None)`` (``frequency`` is None),
+  ``get_message_count(topic_filters=None)``, ``get_start_time()``, ``get_end_time()``,
+  ``filename``, ``size``, ``close()``, and a ``with`` block. It also has ``connections``
+  (``bagformat.Connection``: id, topic, datatype, md5sum, msg_def, header) and
+  ``recovery`` (None, or what was read of a bag without an index).
+- ``bag_connections(bag, topics)``, ``bag_topics(bag)``, ``count_messages(bag,
+  connections)``: what is in it, from the index alone.
+- ``stream_raw_messages(bag, connections, progress=None)``: ``RawMessage``s (serialized,
+  checked against their type), in ``read_messages``' order.
+- ``message_class(connection)``: the genpy class of a connection's type, built from the
+  definition in the bag.
+- ``atomic_bag_writer(path, compression='none')``: write a bag under a temporary name,
+  renamed into place when complete; ``trim_write_index(bag)`` keeps its memory flat.
+
+Errors: every problem with a bag is a ``Lab3Error`` whose text names the bag, what is wrong
+and where (a byte offset, a chunk, a connection), for the caller to print as one line:
+missing, unreadable or not a bag; a version other than 2.0; encrypted; cut short; a record
+header without a field it needs or with one of the wrong size; a length that runs past its
+chunk or the file; a chunk that does not decompress or decompresses to the wrong size;
+chunk infos that disagree with their chunks; a connection without topic, type, md5sum or
+message_definition, or whose definition does not parse or does not give its md5sum; a
+message whose bytes do not fit its type. Messages are checked on the connections read.
+
+A bag without an index (its recorder was killed: ``rosbag record`` leaves ``NAME.bag.active``)
+is read as far as its records are complete; ``warn`` (default: a line on stderr) is called
+once with what was read. ``rosbag reindex`` is no better: it drops the chunk the recorder
+left open, which for a short recording is all of it.
+
+The bag is read with the package's own reader of the bag format (``bagformat``), one chunk
+at a time, so memory stays flat however long the bag is, and without rosbag's private
+attributes. Bags whose chunks overlap in time (rare: written out of time order) are read
+through ``rosbag.Bag.read_messages`` instead, the public API, so that the order is
+rosbag's exactly.
+"""
 import collections
 import contextlib
 import os
 import struct
+import sys
 import tempfile
-from typing import Callable, Iterator, Optional, Sequence
+from typing import Callable, Dict, Iterator, Optional, Sequence
 
 import genpy
+import genpy.dynamic
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagformat, msgcheck
 from lab3_0036465831.ros_io.frames import canonical_topic
 
+_TRIM_EVERY = 20000
 
-def open_bag(path: str, skip_index: bool = False) -> rosbag.Bag:
+BagMessage = collections.namedtuple('BagMessage', 'topic message timestamp')
+BagMessageWithConnectionHeader = collections.namedtuple(
+    'BagMessageWithConnectionHeader', 'topic message timestamp connection_header')
+TopicTuple = collections.namedtuple('TopicTuple', 'msg_type message_count connections frequency')
+TypesAndTopicsTuple = collections.namedtuple('TypesAndTopicsTuple', 'msg_types topics')
+
+
+class RawMessage(collections.namedtuple('RawMessage',
+                                         'topic datatype md5sum time data connection')):
+    """One serialized message as a bag holds it.
+
+    Attributes:
+        topic: the topic of its connection.
+        datatype: the message type, e.g. 'turtlesim/Pose'.
+        md5sum: the type's md5sum.
+        time: its record time (genpy.Time).
+        data: the serialized message (bytes).
+        connection: its connection (``bagformat.Connection``).
+    """
+
+    __slots__ = ()
+
+
+def _warn_on_stderr(text: str) -> None:
+    print('%s: warning: %s' % (os.path.basename(sys.argv[0]), text), file=sys.stderr)
+
+
+def open_bag(path: str, warn: Optional[Callable[[str], None]] = None) -> 'BagReader':
     """Open a bag for reading, turning every way it can be unusable into a Lab3Error.
 
     Args:
         path: the bag file.
-        skip_index: do not load the per-message index (see ``open_bag_streaming``).
+        warn: called with a one-line warning (a bag without an index); default: stderr.
 
     Returns:
         The open bag (use it in a ``with`` block).
 
     Raises:
-        Lab3Error: missing, a directory, unreadable, empty, not a bag, or unindexed.
+        Lab3Error: missing, a directory, unreadable, empty, not a version 2.0 bag,
+            encrypted, cut short or damaged.
     """
     if not os.path.exists(path):
         raise Lab3Error('no such file: %s' % path)
@@ -36,16 +116,360 @@ def open_bag(path: str, skip_index: bool = False) -> rosbag.Bag:
         raise Lab3Error('cannot read %s: permission denied' % path)
     if os.path.getsize(path) == 0:
         raise Lab3Error('%s is empty (0 bytes), not a bag file' % path)
-    try:
-        return rosbag.Bag(path, 'r', skip_index=skip_index)
-    except rosbag.ROSBagUnindexedException as err:
-        raise Lab3Error('%s is not indexed (was the recorder killed?); repair it with: '
-                        'rosbag reindex %s' % (path, path)) from err
-    except rosbag.ROSBagException as err:
-        raise Lab3Error('%s is not a readable bag file: %s' % (path, err)) from err
-    except (OSError, ValueError) as err:
-        raise Lab3Error('cannot open bag %s: %s' % (path, err)) from err
+    return BagReader(path, _warn_on_stderr if warn is None else warn)
 
+
+#: The name bagio's first callers know; every BagReader streams.
+open_bag_streaming = open_bag
+
+
+class BagReader:
+    """A bag open for reading, checked as it is read (see the module's docstring)."""
+
+    version = 200
+
+    def __init__(self, path: str, warn: Callable[[str], None]) -> None:
+        self.filename = path
+        try:
+            self._file = open(path, 'rb')
+        except OSError as err:
+            raise Lab3Error('cannot open bag %s: %s' % (path, err.strerror or err)) from err
+        try:
+            with _read_errors(path):
+                self._index = bagformat.read_index(self._file, path)
+        except BaseException:
+            self._file.close()
+            raise
+        self.size = self._index.size
+        self.recovery = self._index.recovery
+        self.connections = list(self._index.connections.values())
+        self._rank = {connection.id: rank for rank, connection in enumerate(self.connections)}
+        if self.recovery is not None:
+            warn(self.recovery.describe(path))
+
+    def __enter__(self) -> 'BagReader':
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    # What is in the bag, from its index.
+
+    def connections_on(self, topics=None) -> list:
+        """Return the connections on ``topics`` (a name or a list; leading '/' optional)."""
+        if not topics:
+            return list(self.connections)
+        if isinstance(topics, str):
+            topics = [topics]
+        wanted = {canonical_topic(topic) for topic in topics}
+        return [connection for connection in self.connections
+                if canonical_topic(connection.topic) in wanted]
+
+    def _count(self, connections: Sequence) -> int:
+        ids = {connection.id for connection in connections}
+        return sum(count for chunk in self._index.chunks
+                   for conn_id, count in chunk.counts.items() if conn_id in ids)
+
+    def get_message_count(self, topic_filters=None) -> int:
+        """Return the number of messages (on ``topic_filters``, a name or a list)."""
+        return self._count(self.connections_on(topic_filters))
+
+    def get_type_and_topic_info(self, topic_filters=None) -> TypesAndTopicsTuple:
+        """Return the types (name -> md5sum) and topics (name -> TopicTuple), as rosbag does."""
+        types = {}
+        for connection in self.connections:
+            types.setdefault(connection.datatype, connection.md5sum)
+        if topic_filters is None:
+            names = sorted({connection.topic for connection in self.connections})
+        else:
+            names = sorted(set([topic_filters] if isinstance(topic_filters, str)
+                               else topic_filters))
+        topics = {}
+        for name in names:
+            connections = self.connections_on(name)
+            if connections:
+                topics[name] = TopicTuple(connections[0].datatype, self._count(connections),
+                                          len(connections), None)
+        return TypesAndTopicsTuple(dict(sorted(types.items())), topics)
+
+    def get_start_time(self) -> float:
+        """Return the earliest record time in seconds."""
+        return self._time_range()[0] / 1e9
+
+    def get_end_time(self) -> float:
+        """Return the latest record time in seconds."""
+        return self._time_range()[1] / 1e9
+
+    def _time_range(self):
+        chunks = self._index.chunks
+        if not chunks:
+            raise Lab3Error('%s holds no message' % self.filename)
+        return min(chunk.start_ns for chunk in chunks), max(chunk.end_ns for chunk in chunks)
+
+    # Reading messages.
+
+    def read_messages(self, topics=None, start_time=None, end_time=None, raw=False,
+                      return_connection_header=False) -> Iterator[tuple]:
+        """Yield (topic, message, time) in rosbag's order; see the module's docstring.
+
+        Raises:
+            Lab3Error: a damaged part of the bag, or a message that does not deserialize.
+        """
+        for message in self.stream(self.connections_on(topics)):
+            if start_time is not None and message.time < start_time:
+                continue
+            if end_time is not None and message.time > end_time:
+                return
+            connection = message.connection
+            msg_class = message_class(connection)
+            if raw:
+                value = (message.datatype, message.data, message.md5sum, msg_class)
+            else:
+                value = _deserialize(self.filename, connection, msg_class, message)
+            if return_connection_header:
+                yield BagMessageWithConnectionHeader(message.topic, value, message.time,
+                                                     connection.header)
+            else:
+                yield BagMessage(message.topic, value, message.time)
+
+    def stream(self, connections: Sequence,
+               progress: Optional[Callable[[float], None]] = None) -> Iterator[RawMessage]:
+        """Yield the messages on ``connections`` serialized (see ``stream_raw_messages``)."""
+        connections = [connection for connection in connections
+                       if connection.id in self._rank]
+        checkers = {connection.id: message_checker(connection) for connection in connections}
+        chunks = self._index.chunks
+        if not _chunks_in_time_order(chunks):
+            stream = (self._through_rosbag(connections) if self.recovery is None
+                      else self._sorted_in_memory(connections, checkers))
+        else:
+            stream = self._stream_chunks(connections, checkers, progress)
+        with _read_errors(self.filename):
+            yield from stream
+
+    def _read_chunk(self, chunk, wanted: dict, checkers: dict) -> list:
+        data = bagformat.read_chunk(self._file, self.filename, chunk)
+        entries, counts, earliest, latest, _ = bagformat.parse_chunk(
+            data, self.filename, chunk, self._index.connections, wanted, checkers,
+            tolerate_cut=chunk.size is None)
+        if self.recovery is None:
+            bagformat.check_chunk_summary(self.filename, chunk, counts, earliest, latest,
+                                          self._index.connections)
+        return entries
+
+    def _stream_chunks(self, connections: Sequence, checkers: dict,
+                       progress: Optional[Callable[[float], None]]) -> Iterator[RawMessage]:
+        """Read one chunk at a time; yield each message once no later chunk can precede it.
+
+        A message is ready when its time is before the next chunk's start (chunks in time
+        order); ties go by the bag's connection order, then by place in the file, which is
+        the order of rosbag's index.
+        """
+        wanted = {connection.id: self._rank[connection.id] for connection in connections}
+        by_id = {connection.id: connection for connection in connections}
+        chunks = self._index.chunks
+        pending = []
+        for index, chunk in enumerate(chunks):
+            if any(conn_id in wanted for conn_id in chunk.counts):
+                pending.extend(self._read_chunk(chunk, wanted, checkers))
+                pending.sort(key=_order_key)
+            if index + 1 < len(chunks):
+                next_start = chunks[index + 1].start_ns
+                ready = 0
+                while ready < len(pending) and pending[ready][0] < next_start:
+                    ready += 1
+            else:
+                ready = len(pending)
+            for entry in pending[:ready]:
+                connection = by_id[entry[2]]
+                yield RawMessage(connection.topic, connection.datatype, connection.md5sum,
+                                 genpy.Time(entry[3], entry[4]), entry[5], connection)
+            del pending[:ready]
+            if progress is not None:
+                progress((index + 1) / len(chunks))
+
+    def _sorted_in_memory(self, connections: Sequence, checkers: dict
+                          ) -> Iterator[RawMessage]:
+        """An unindexed bag whose chunks overlap in time: every wanted message, sorted."""
+        wanted = {connection.id: self._rank[connection.id] for connection in connections}
+        by_id = {connection.id: connection for connection in connections}
+        entries = []
+        for chunk in self._index.chunks:
+            if any(conn_id in wanted for conn_id in chunk.counts):
+                entries.extend(self._read_chunk(chunk, wanted, checkers))
+        entries.sort(key=_order_key)
+        for entry in entries:
+            connection = by_id[entry[2]]
+            yield RawMessage(connection.topic, connection.datatype, connection.md5sum,
+                             genpy.Time(entry[3], entry[4]), entry[5], connection)
+
+    def _through_rosbag(self, connections: Sequence) -> Iterator[RawMessage]:
+        """Read through rosbag's public API (its order on chunks that overlap in time)."""
+        by_key = {(connection.topic, connection.md5sum): connection
+                  for connection in reversed(connections)}
+        checkers = {connection.id: message_checker(connection) for connection in connections}
+        topics = sorted({connection.topic for connection in connections})
+        try:
+            with rosbag.Bag(self.filename) as bag:
+                for topic, raw, t in bag.read_messages(topics=topics, raw=True):
+                    connection = by_key.get((topic, raw[2]))
+                    if connection is None:
+                        continue
+                    problem = _check_bytes(checkers[connection.id], raw[1])
+                    if problem is not None:
+                        raise bagformat.damaged(self.filename, 'a message on %s at %.9f s %s'
+                                                % (topic, t.to_sec(), problem))
+                    yield RawMessage(topic, connection.datatype, connection.md5sum,
+                                     genpy.Time(t.secs, t.nsecs), raw[1], connection)
+        except (rosbag.ROSBagException, struct.error, KeyError, ValueError, EOFError,
+                IndexError) as err:
+            # rosbag read the bag's structure differently; say where it is damaged.
+            self.check_every_chunk()
+            raise Lab3Error('%s cannot be read (rosbag: %s)'
+                            % (self.filename, err or type(err).__name__)) from err
+
+    def check_every_chunk(self) -> None:
+        """Read every chunk and check it whole; raise the damage found, if any."""
+        with _read_errors(self.filename):
+            for chunk in self._index.chunks:
+                self._read_chunk(chunk, {}, {})
+
+
+def _check_bytes(checker: msgcheck.Checker, data: bytes) -> Optional[str]:
+    if isinstance(checker, int):
+        if len(data) != checker:
+            return 'is %d bytes, but a message of its type is %d bytes' % (len(data), checker)
+        return None
+    problem = checker(data, 0, len(data))
+    return None if problem is None else 'does not fit its type: %s' % problem
+
+
+@contextlib.contextmanager
+def _read_errors(path: str):
+    """Turn a failing read of the file (an I/O error) into a Lab3Error."""
+    try:
+        yield
+    except OSError as err:
+        raise Lab3Error('cannot read %s: %s' % (path, err.strerror or err)) from err
+    except MemoryError as err:
+        raise Lab3Error('cannot read %s: out of memory' % path) from err
+
+
+def _deserialize(path: str, connection, msg_class: type, message: RawMessage):
+    try:
+        return msg_class().deserialize(message.data)
+    except (genpy.DeserializationError, struct.error, ValueError, TypeError,
+            UnicodeDecodeError) as err:
+        raise bagformat.damaged(path, 'a %s message on %s at %.9f s does not deserialize: %s'
+                                % (connection.datatype, connection.topic,
+                                   message.time.to_sec(), err)) from err
+
+
+def _order_key(entry: tuple) -> tuple:
+    return entry[0], entry[1]
+
+
+def _chunks_in_time_order(chunks: Sequence) -> bool:
+    latest_end = None
+    for chunk in chunks:
+        if latest_end is not None and chunk.start_ns < latest_end:
+            return False
+        if latest_end is None or chunk.end_ns > latest_end:
+            latest_end = chunk.end_ns
+    return True
+
+
+# Message types from the definitions in the bag.
+
+_CLASSES: Dict[tuple, tuple] = {}
+
+
+def _classes(connection) -> tuple:
+    """Return (the class, every class its definition makes, its checker), built once."""
+    key = (connection.datatype, connection.md5sum, connection.msg_def)
+    found = _CLASSES.get(key)
+    if found is not None:
+        return found
+    cannot = '%s: cannot decode the type %s of topic %s from its definition in the bag ' \
+        '(connection %d): ' % (connection.bag, connection.datatype, connection.topic,
+                               connection.id)
+    try:
+        classes = genpy.dynamic.generate_dynamic(connection.datatype, connection.msg_def)
+        msg_class = classes[connection.datatype]
+    # genpy compiles the definition into Python: a damaged one can fail in many ways.
+    except Exception as err:  # noqa: B902
+        text = str(err).splitlines()[0] if str(err).strip() else type(err).__name__
+        raise Lab3Error(cannot + text) from err
+    if connection.md5sum != '*' and msg_class._md5sum != connection.md5sum:
+        raise Lab3Error('%s: the definition of %s in the bag does not give its md5sum '
+                        '(connection %d on %s): it gives %s, the connection says %s (a damaged '
+                        'connection record, or a bag older than its message definitions)'
+                        % (connection.bag, connection.datatype, connection.id,
+                           connection.topic, msg_class._md5sum, connection.md5sum))
+    try:
+        checker = msgcheck.message_checker(connection.datatype, classes)
+    except Lab3Error as err:
+        raise Lab3Error(cannot + str(err)) from err
+    found = _CLASSES[key] = (msg_class, classes, checker)
+    return found
+
+
+def message_class(connection) -> type:
+    """Return the genpy class of a connection's type, built from the bag's definition.
+
+    Raises:
+        Lab3Error: the definition does not parse, or does not give the connection's md5sum.
+    """
+    return _classes(connection)[0]
+
+
+def message_checker(connection) -> msgcheck.Checker:
+    """Return the checker of a connection's serialized messages (see ``msgcheck``)."""
+    return _classes(connection)[2]
+
+
+# The functions bagio's callers use.
+
+def bag_connections(bag: BagReader, topics: Sequence[str]) -> list:
+    """Return the bag's connections on ``topics`` (leading slash optional), in bag order."""
+    return bag.connections_on(list(topics)) if topics else []
+
+
+def bag_topics(bag: BagReader) -> list:
+    """Return the sorted topic names of a bag's connections (from its index)."""
+    return sorted({connection.topic for connection in bag.connections})
+
+
+def count_messages(bag: BagReader, connections: Sequence) -> int:
+    """Count the messages on ``connections`` from the chunk infos."""
+    return bag._count(connections)
+
+
+def stream_raw_messages(bag: BagReader, connections: Sequence,
+                        progress: Optional[Callable[[float], None]] = None
+                        ) -> Iterator[RawMessage]:
+    """Yield the messages on ``connections`` serialized, in rosbag's read order.
+
+    The order is exactly ``rosbag.Bag.read_messages``': by record time, ties by connection
+    order, then by position in the file. Only one chunk is held at a time. Every message
+    is checked against its connection's type before it is yielded.
+
+    Args:
+        bag: a bag from ``open_bag``.
+        connections: connections from ``bag_connections``.
+        progress: called with the fraction of the bag read so far, after each chunk.
+
+    Raises:
+        Lab3Error: a damaged chunk or message, or a definition that does not parse.
+    """
+    return bag.stream(connections, progress)
+
+
+# Writing.
 
 @contextlib.contextmanager
 def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
@@ -86,202 +510,21 @@ def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
         raise
 
 
-# Streaming access. rosbag.Bag loads an index entry for every message in the bag when it
-# opens one, and its writer keeps one for every message written, so both grow with the bag.
-# The functions below read a bag one chunk at a time and let a writer drop its index.
-
-_U32 = struct.Struct('<I')
-# Message data record headers as rosbag's Python writer lays them out (op, conn, time) and
-# as its C++ recorder does (std::map order: conn, op, time).
-_PY_MSG_HEADER = struct.Struct('<I3scI5sII5sII')
-_PY_MSG_HEADER_FIELDS = (4, b'op=', b'\x02', 9, b'conn=', 13, b'time=')
-_CPP_MSG_HEADER = struct.Struct('<I5sII3scI5sII')
-_CPP_MSG_HEADER_FIELDS = (9, b'conn=', 4, b'op=', b'\x02', 13, b'time=')
-_MSG_HEADER_LENGTH = 38
-_OP_MESSAGE_DATA = 2
-_TRIM_EVERY = 20000
-
-
-class RawMessage(collections.namedtuple('RawMessage', 'topic datatype md5sum time data')):
-    """One serialized message as a bag holds it.
-
-    Attributes:
-        topic: the topic of its connection.
-        datatype: the message type, e.g. 'turtlesim/Pose'.
-        md5sum: the type's md5sum.
-        time: its record time (genpy.Time).
-        data: the serialized message (bytes).
-    """
-
-    __slots__ = ()
-
-
-def open_bag_streaming(path: str) -> rosbag.Bag:
-    """Open a bag like ``open_bag``, without loading its per-message index.
-
-    Read it with ``stream_raw_messages``: memory then stays flat however long the bag is.
-
-    Args:
-        path: the bag file.
-
-    Returns:
-        The open bag (use it in a ``with`` block).
-
-    Raises:
-        Lab3Error: missing, a directory, unreadable, empty, not a bag, or unindexed.
-    """
-    return open_bag(path, skip_index=True)
-
-
-def bag_connections(bag: rosbag.Bag, topics: Sequence[str]) -> list:
-    """Return the bag's connections on ``topics`` (leading slash optional), in bag order."""
-    wanted = {canonical_topic(topic) for topic in topics}
-    return [connection for connection in bag._connections.values()
-            if canonical_topic(connection.topic) in wanted]
-
-
-def bag_topics(bag: rosbag.Bag) -> list:
-    """Return the sorted topic names of a bag's connections (without reading its index)."""
-    return sorted({connection.topic for connection in bag._connections.values()})
-
-
-def count_messages(bag: rosbag.Bag, connections: Sequence) -> int:
-    """Count the messages on ``connections`` from the chunk infos, without the index."""
-    ids = {connection.id for connection in connections}
-    return sum(count for chunk in bag._chunks
-               for conn_id, count in chunk.connection_counts.items() if conn_id in ids)
-
-
-def _chunks_in_time_order(chunks: Sequence) -> bool:
-    latest_end = None
-    for chunk in chunks:
-        if latest_end is not None and chunk.start_time < latest_end:
-            return False
-        if latest_end is None or chunk.end_time > latest_end:
-            latest_end = chunk.end_time
-    return True
-
-
-def _decompress(compression: str, data: bytes) -> bytes:
-    if compression == rosbag.Compression.NONE:
-        return data
-    if compression == rosbag.Compression.BZ2:
-        return bz2.decompress(data)
-    if compression == rosbag.Compression.LZ4:
-        import roslz4
-        return roslz4.decompress(data)
-    raise Lab3Error('unsupported chunk compression: %s' % compression)
-
-
-def _message_records(chunk: bytes):
-    """Yield (conn_id, secs, nsecs, data) for each message data record of a chunk."""
-    position = 0
-    end = len(chunk)
-    while position < end:
-        (header_length,) = _U32.unpack_from(chunk, position)
-        header_start = position + 4
-        data_start = header_start + header_length + 4
-        (data_length,) = _U32.unpack_from(chunk, data_start - 4)
-        position = data_start + data_length
-        if header_length == _MSG_HEADER_LENGTH:
-            fields = _PY_MSG_HEADER.unpack_from(chunk, header_start)
-            if fields[:5] + fields[6:8] == _PY_MSG_HEADER_FIELDS:
-                yield fields[5], fields[8], fields[9], chunk[data_start:position]
-                continue
-            fields = _CPP_MSG_HEADER.unpack_from(chunk, header_start)
-            if fields[:2] + fields[3:8] == _CPP_MSG_HEADER_FIELDS:
-                yield fields[2], fields[8], fields[9], chunk[data_start:position]
-                continue
-        header = _header_fields(chunk[header_start:header_start + header_length])
-        if header.get(b'op') == bytes((_OP_MESSAGE_DATA,)):
-            (conn_id,) = _U32.unpack(header[b'conn'])
-            secs, nsecs = struct.unpack('<II', header[b'time'])
-            yield conn_id, secs, nsecs, chunk[data_start:position]
-
-
-def _header_fields(header: bytes) -> dict:
-    fields = {}
-    position = 0
-    while position < len(header):
-        (length,) = _U32.unpack_from(header, position)
-        name, _, value = header[position + 4:position + 4 + length].partition(b'=')
-        fields[name] = value
-        position += 4 + length
-    return fields
-
-
-def stream_raw_messages(bag: rosbag.Bag, connections: Sequence,
-                        progress: Optional[Callable[[float], None]] = None
-                        ) -> Iterator[RawMessage]:
-    """Yield the messages on ``connections`` serialized, in rosbag's read order.
-
-    The order is exactly ``bag.read_messages``': by record time, ties by connection order,
-    then by position in the file. Only one chunk is held at a time; a bag whose chunks
-    overlap in time (rare), an encrypted or a version 1.2 bag is read through rosbag's
-    index instead.
-
-    Args:
-        bag: a bag from ``open_bag_streaming`` (or ``open_bag``).
-        connections: connections from ``bag_connections``.
-        progress: called with the fraction of the bag read so far, after each chunk.
-
-    Raises:
-        Lab3Error: a damaged chunk.
-    """
-    rank = {connection.id: index for index, connection in enumerate(bag._connections.values())
-            if connection in connections}
-    by_id = {connection.id: connection for connection in connections}
-    chunks = bag._chunks
-    encrypted = not isinstance(bag._encryptor, rosbag.bag._ROSBagNoEncryptor)
-    if bag.version != 200 or encrypted or not _chunks_in_time_order(chunks):
-        yield from _stream_through_index(bag, connections)
-        return
-    pending = []
-    try:
-        for index, chunk_info in enumerate(chunks):
-            if any(conn_id in rank for conn_id in chunk_info.connection_counts):
-                header = bag._chunk_headers[chunk_info.pos]
-                bag._file.seek(header.data_pos)
-                chunk = _decompress(header.compression, bag._file.read(header.compressed_size))
-                for conn_id, secs, nsecs, data in _message_records(chunk):
-                    if conn_id in rank:
-                        pending.append((secs * 1000000000 + nsecs, rank[conn_id], conn_id,
-                                        secs, nsecs, data))
-                pending.sort(key=_order_key)
-            if index + 1 < len(chunks):
-                next_start = chunks[index + 1].start_time.to_nsec()
-                ready = bisect.bisect_left([entry[0] for entry in pending], next_start)
-            else:
-                ready = len(pending)
-            for entry in pending[:ready]:
-                connection = by_id[entry[2]]
-                yield RawMessage(connection.topic, connection.datatype, connection.md5sum,
-                                 genpy.Time(entry[3], entry[4]), entry[5])
-            del pending[:ready]
-            if progress is not None:
-                progress((index + 1) / len(chunks))
-    except (struct.error, OSError, ValueError, EOFError) as err:
-        raise Lab3Error('%s has a damaged chunk: %s' % (bag.filename, err)) from err
-
-
-def _order_key(entry: tuple) -> tuple:
-    return entry[0], entry[1]
-
-
-def _stream_through_index(bag: rosbag.Bag, connections: Sequence) -> Iterator[RawMessage]:
-    topics = sorted({connection.topic for connection in connections})
-    for topic, raw, t in bag.read_messages(topics=topics, raw=True):
-        yield RawMessage(topic, raw[0], raw[2], t, raw[1])
-
-
 def trim_write_index(bag: rosbag.Bag, every: int = _TRIM_EVERY) -> None:
     """Let a bag being written forget its in-memory index, so memory stays flat.
 
     rosbag's writer keeps an index entry for each message written only to answer queries on
     the open bag (it writes the file's index from per-chunk indexes). Call this after each
-    write; it clears the index every ``every`` messages.
+    write; it clears the index every ``every`` messages. This is the one place the package
+    touches a private attribute of rosbag (``_connection_indexes``, a dict of lists): if
+    it is not that, nothing is trimmed and the bag is written all the same.
     """
-    indexes = bag._connection_indexes
-    if sum(len(index) for index in indexes.values()) >= every:
-        for index in indexes.values():
+    indexes = getattr(bag, '_connection_indexes', None)
+    if not isinstance(indexes, dict):
+        return
+    lists = list(indexes.values())
+    if not all(isinstance(index, list) for index in lists):
+        return
+    if sum(len(index) for index in lists) >= every:
+        for index in lists:
             del index[:]
