@@ -59,14 +59,14 @@ TARGET_LIVE_DELAY = 2.0
 
 def _load(bag_path, count, skip_seconds):
     """Return ``count`` scans after ``skip_seconds`` and the map <- laser transform of each."""
-    import rosbag
     import rospy
+    from lab3_0036465831.ros_io import bagio
     import tf2_py
     core = tf2_py.BufferCore(rospy.Duration(3600.0))
     # Transforms read from a bag are rosbag's own classes; tf2 warns but reads them right.
     warnings.filterwarnings('ignore', message='(translation|rotation) should be of type')
     scans = []
-    with rosbag.Bag(bag_path) as bag:
+    with bagio.open_bag(bag_path) as bag:
         start = bag.get_start_time() + skip_seconds
         for topic, message, _ in bag.read_messages(topics=['/tf', '/tf_static', SCAN_TOPIC]):
             if topic == SCAN_TOPIC:
@@ -392,8 +392,8 @@ class _Arrivals:
 
 def _mappable_scan_count(bag_path):
     """Return (scans, scans with /tf after their stamp): tf2 cannot interpolate the others."""
-    import rosbag
-    with rosbag.Bag(bag_path) as bag:
+    from lab3_0036465831.ros_io import bagio
+    with bagio.open_bag(bag_path) as bag:
         last_tf = max(message.transforms[-1].header.stamp for _, message, _ in
                       bag.read_messages(topics=['/tf']))
         stamps = [message.header.stamp for _, message, _ in
@@ -656,6 +656,7 @@ def main(argv=None):
     except ValueError:
         print('bench_laserscan.py: --rates must be numbers: %s' % args.rates, file=sys.stderr)
         return 1
+    from lab3_0036465831.errors import Lab3Error
     try:
         scans, transforms, numpy_floor = bench_per_scan(args.bag, args.scans, args.repeats)
         bench_map_publish(scans, transforms, numpy_floor, args.map_points)

@@ -130,15 +130,13 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
         if os.path.isdir(output_path):
             raise Lab3Error('cannot write %s: a directory of that name is in the way'
                             % output_path)
-        try:
-            with bagio.atomic_bag_writer(output_path) as out_bag:
-                messages = bagio.stream_raw_messages(
-                    bag, chaser_connections + target_connections, progress)
-                tracker, written = _follow_chase(messages, chaser_readers, target_readers,
-                                                 _PoseWriter(out_bag, chaser_connections[0]),
-                                                 tracker or chase.ChaseTracker())
-        except OSError as err:  # e.g. the disk is full; the writer removed its temporary file
-            raise Lab3Error('cannot write %s: %s' % (output_path, err.strerror or err)) from err
+        # A full disk is a Lab3Error too; the writer then removes its temporary file.
+        with bagio.atomic_bag_writer(output_path) as out_bag:
+            messages = bagio.stream_raw_messages(
+                bag, chaser_connections + target_connections, progress)
+            tracker, written = _follow_chase(messages, chaser_readers, target_readers,
+                                             _PoseWriter(out_bag, chaser_connections[0]),
+                                             tracker or chase.ChaseTracker())
     if tracker.average_velocity is None:
         warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
              'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))

@@ -16,7 +16,7 @@ chunk), a run of bytes duplicated. Run ``i`` takes base ``i mod bases``, kind ``
 bases) mod kinds``, and random numbers seeded with ``i``: the same runs every time.
 
 Each damaged bag goes through the script's main() in this process (stderr captured, a
-deadline of --timeout seconds); --executable runs also go through the script itself.
+deadline of --timeout seconds); --executable runs go through the script itself instead.
 A run ends one of these ways:
 
 - processed: exit 0, only warning lines on stderr, and a processed bag that rosbag reads
@@ -24,6 +24,10 @@ A run ends one of these ways:
 - refused: exit 1, one line on stderr, an error naming the bag, nothing left behind;
 - a failure: a traceback, a timeout, other output (unclear), or an output or temporary
   file left behind or unreadable.
+
+Each bag is also read whole, every topic deserialized, with ``bagio.open_bag`` and
+``read_messages`` (what make_answers.py, the benches and bag_to_map.py do): that must end
+in all messages or a Lab3Error, never another exception.
 
 Prints the counts; exits 1 if any run failed.
 """
@@ -137,6 +141,8 @@ class Result(NamedTuple):
     outcome: str
     seconds: float
     detail: str
+    executable: bool
+    reader: str
 
 
 def classify(run: surgery.Run, bag_path: str) -> tuple:
@@ -197,9 +203,34 @@ def run_one(main, base: Base, kind: str, seed: int, work: str, timeout: float,
         run = surgery.run_main(main, [bag_path, surgery.TARGET_TOPIC], timeout)
     seconds = time.monotonic() - started
     outcome, detail = classify(run, bag_path)
+    reader = read_whole(bag_path, timeout)
+    if reader.startswith('traceback'):
+        outcome, detail = 'traceback', reader
     if outcome in ('processed', 'refused'):
         shutil.rmtree(directory)
-    return Result(seed, base.name, kind, outcome, seconds, detail)
+    return Result(seed, base.name, kind, outcome, seconds, detail, executable,
+                  reader.split(':')[0])
+
+
+def read_whole(bag_path: str, timeout: float) -> str:
+    """Read every message of the bag deserialized: 'read', 'refused' or 'traceback: ...'."""
+    from lab3_0036465831.errors import Lab3Error
+    from lab3_0036465831.ros_io import bagio
+
+    def read(argv):
+        try:
+            with bagio.open_bag(argv[0], warn=lambda text: None) as bag:
+                for _ in bag.read_messages():
+                    pass
+        except Lab3Error:
+            return 1
+        return 0
+    run = surgery.run_main(read, [bag_path], timeout)
+    if run.traceback is not None:
+        return 'traceback: read_messages: ' + run.traceback.strip().splitlines()[-1]
+    if run.timed_out:
+        return 'traceback: read_messages took over %g s' % timeout
+    return 'read' if run.status == 0 else 'refused'
 
 
 def _run_executable(bag_path: str, timeout: float) -> surgery.Run:
@@ -237,9 +268,11 @@ def summary(results: List[Result], timeout: float) -> List[str]:
     """The lines ``make fuzz`` prints."""
     counts: Dict[str, int] = collections.Counter(r.outcome for r in results)
     bases = sorted({r.base for r in results})
-    lines = ['bag fuzz: %d damaged bags (seeds %d-%d), bases: %s; kinds: %s'
-             % (len(results), results[0].seed, results[-1].seed, ', '.join(bases),
-                ', '.join(KINDS)),
+    through = sum(result.executable for result in results)
+    lines = ['bag fuzz: %d damaged bags (seeds %d-%d; %d in this process, %d through the '
+             'script itself)' % (len(results), results[0].seed, results[-1].seed,
+                                 len(results) - through, through),
+             '  bases: %s; kinds of damage: %s' % (', '.join(bases), ', '.join(KINDS)),
              '  processed, output readable    %5d' % counts['processed'],
              '  refused with one clear line   %5d' % counts['refused'],
              '  tracebacks                    %5d' % counts['traceback'],
@@ -251,6 +284,9 @@ def summary(results: List[Result], timeout: float) -> List[str]:
         lines.append('    %-10s %4d runs: %4d processed, %4d refused' % (
             kind, len(of_kind), sum(r.outcome == 'processed' for r in of_kind),
             sum(r.outcome == 'refused' for r in of_kind)))
+    readers = collections.Counter(result.reader for result in results)
+    lines.append('  read whole with bagio.read_messages: %d read, %d refused, %d tracebacks'
+                 % (readers['read'], readers['refused'], readers['traceback']))
     slowest = max(results, key=lambda r: r.seconds)
     lines.append('  slowest run: %.2f s (seed %d, %s, %s)' % (slowest.seconds, slowest.seed,
                                                             slowest.base, slowest.kind))

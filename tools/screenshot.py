@@ -145,12 +145,16 @@ def _finish(session, monitor, rviz, out, settle, timeout=180):
 
 def run_fer(args, session):
     """Replay the FER bag with launch/fer.launch (accumulating) into RViz; capture the map."""
-    import rosbag
+    from lab3_0036465831.errors import Lab3Error
+    from lab3_0036465831.ros_io import bagio
     bag_path = os.path.abspath(args.bag)
     if not os.path.isfile(bag_path):
         raise ScreenshotError('no bag %s (make data builds it)' % args.bag)
-    with rosbag.Bag(bag_path) as bag:
-        start_time, end_time = bag.get_start_time(), bag.get_end_time()
+    try:
+        with bagio.open_bag(bag_path) as bag:
+            start_time, end_time = bag.get_start_time(), bag.get_end_time()
+    except Lab3Error as err:
+        raise ScreenshotError(str(err)) from err
     monitor = _Monitor()
     rviz = session.start_rviz(args.config or os.path.join(TOP, 'rviz', 'lab3.rviz'))
     _say('replaying %s (%.0f s of data, all of it) at %gx with launch/fer.launch'

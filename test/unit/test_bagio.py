@@ -1,5 +1,6 @@
 """bagio: one clear error for every unusable bag; atomic writes never leave partial files."""
 import os
+import re
 
 import pytest
 import rosbag
@@ -25,7 +26,8 @@ def test_open_bag_reads_a_good_bag(tmp_path):
 @pytest.mark.parametrize('content, match', [
     (None, 'no such file'),
     (b'', 'is empty'),
-    (b'this is not a bag at all\n' * 10, 'not a readable bag file'),
+    (b'this is not a bag at all\n' * 10, 'is not a bag file'),
+    (b'#ROSBAG V1.2\n' + b'\0' * 100, 'is a version 1.2 bag'),
 ])
 def test_open_bag_rejects_bad_files(tmp_path, content, match):
     path = str(tmp_path / 'bad.bag')
@@ -50,16 +52,25 @@ def test_open_bag_rejects_an_unreadable_file(tmp_path):
         open_bag(path)
 
 
-def test_open_bag_names_reindex_for_an_unindexed_bag(tmp_path):
+def test_open_bag_reads_an_unindexed_bag_with_one_warning(tmp_path):
     path = str(tmp_path / 'killed.bag')
     _write_bag(path, count=50)
-    # A recorder killed before closing leaves the index out: cut the file before it.
+    # A recorder killed before closing leaves the index out and index_pos 0.
     with rosbag.Bag(path) as bag:
         index_pos = bag._index_data_pos
-    with open(path, 'r+b') as f:
-        f.truncate(index_pos)
-    with pytest.raises(Lab3Error, match='rosbag reindex'):
-        open_bag(path)
+    with open(path, 'rb') as f:
+        data = bytearray(f.read(index_pos))
+    at = data.index(b'index_pos=') + len(b'index_pos=')
+    data[at:at + 8] = bytes(8)
+    with open(path, 'wb') as f:
+        f.write(data)
+    warnings = []
+    with open_bag(path, warnings.append) as bag:
+        assert [m.data for _, m, _ in bag.read_messages()] == ['m%d' % i for i in range(50)]
+    assert len(warnings) == 1
+    assert re.match(r'%s has no index \(its recorder was stopped before it closed the bag\): '
+                    r'read 50 messages in 1 chunk, [\d.]+ s of recording; every record in it '
+                    r'is complete$' % re.escape(path), warnings[0])
 
 
 def test_atomic_writer_renames_only_when_complete(tmp_path):

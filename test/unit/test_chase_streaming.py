@@ -3,6 +3,7 @@
 Its order must be exactly rosbag's read_messages order, on every kind of bag.
 """
 import os
+import re
 import shutil
 import struct
 
@@ -12,7 +13,7 @@ import rosbag
 from geometry_msgs.msg import Point
 from std_msgs.msg import String
 
-from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io import bagformat, bagio
 from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 
@@ -68,13 +69,39 @@ def test_stream_order_is_rosbags_with_ties_and_many_chunks(tmp_path, compression
     assert streamed(path, topics) == expected
 
 
-def test_stream_falls_back_to_rosbag_when_chunks_overlap_in_time(tmp_path):
+def test_stream_falls_back_to_rosbag_when_chunks_overlap_in_time(tmp_path, monkeypatch):
     base = 1699192800 * 10**9
     times = [('/a' if i % 2 else '/b', base + ((i * 7919) % 1000) * 10**6) for i in range(2000)]
     path = write_bag(tmp_path / 'shuffled.bag', times)
+    expected = through_rosbag(path, ['/a', '/b'])
+    calls = []
+    read_messages = rosbag.Bag.read_messages
+
+    def spy(bag, *args, **kwargs):
+        calls.append(kwargs)
+        return read_messages(bag, *args, **kwargs)
+    monkeypatch.setattr(rosbag.Bag, 'read_messages', spy)
+    assert streamed(path, ['/a', '/b']) == expected
+    assert calls == [{'topics': ['/a', '/b'], 'raw': True}]
+    # Chunks in time order do not go through rosbag.
+    assert streamed(write_bag(tmp_path / 'ties.bag', with_ties(500)), ['/a']) \
+        == through_rosbag(tmp_path / 'ties.bag', ['/a'])
+    assert len(calls) == 2  # the second is through_rosbag's own
+
+
+def test_stream_through_rosbag_checks_the_chunks_first(tmp_path):
+    base = 1699192800 * 10**9
+    times = [('/a' if i % 2 else '/b', base + ((i * 7919) % 1000) * 10**6) for i in range(2000)]
+    path = write_bag(tmp_path / 'shuffled.bag', times, compression='bz2')
     with rosbag.Bag(str(path)) as bag:
-        assert not bagio._chunks_in_time_order(bag._chunks)
-    assert streamed(path, ['/a', '/b']) == through_rosbag(path, ['/a', '/b'])
+        header = bag._chunk_headers[bag._chunks[3].pos]
+    with open(str(path), 'r+b') as bag_file:
+        bag_file.seek(header.data_pos + 40)
+        bag_file.write(b'\xff' * 32)
+    with pytest.raises(Lab3Error, match=r'shuffled\.bag is damaged: the bz2 chunk at byte %d '
+                                        r'(does not decompress|decompresses to)'
+                                        % bag._chunks[3].pos):
+        streamed(path, ['/a'])
 
 
 def test_stream_accepts_topics_without_the_leading_slash(tmp_path):
@@ -117,7 +144,7 @@ def _record(fields, data):
     return struct.pack('<I', len(header)) + header + struct.pack('<I', len(data)) + data
 
 
-def test_message_records_reads_every_header_layout_and_skips_connections():
+def test_chunk_records_in_every_header_layout_and_connections_skipped():
     time = struct.pack('<II', 1700000000, 5)
     conn = struct.pack('<I', 3)
     chunk = b''.join([
@@ -127,8 +154,13 @@ def test_message_records_reads_every_header_layout_and_skips_connections():
         _record([(b'time', time), (b'conn', conn), (b'op', b'\x02')], b'other'),
         _record([(b'op', b'\x02'), (b'conn', conn), (b'time', time), (b'x', b'')], b'extra'),
     ])
-    assert list(bagio._message_records(chunk)) == [
+    info = bagformat.Chunk(4117, 4170, len(chunk), len(chunk), 'none', 0, 2 * 10**18, {3: 4})
+    entries, counts, earliest, latest, end = bagformat.parse_chunk(
+        chunk, 'x.bag', info, {3: None}, {3: 0}, {})
+    assert [entry[2:] for entry in entries] == [
         (3, 1700000000, 5, data) for data in (b'python', b'c++', b'other', b'extra')]
+    assert (counts, earliest, latest, end) == ({3: 4}, 1700000000 * 10**9 + 5,
+                                               1700000000 * 10**9 + 5, len(chunk))
 
 
 def test_trimmed_writer_writes_a_complete_indexed_bag(tmp_path):
@@ -154,7 +186,7 @@ def test_open_bag_streaming_errors(tmp_path, monkeypatch):
         bagio.open_bag_streaming(str(empty))
     text = tmp_path / 'notes.bag'
     text.write_text('not a bag\n' * 100)
-    with pytest.raises(Lab3Error, match='not a readable bag file|cannot open bag'):
+    with pytest.raises(Lab3Error, match=r'notes\.bag is not a bag file'):
         bagio.open_bag_streaming(str(text))
     good = write_bag(tmp_path / 'good.bag', with_ties(100))
     monkeypatch.setattr(os, 'access', lambda path, mode: False)
@@ -162,44 +194,90 @@ def test_open_bag_streaming_errors(tmp_path, monkeypatch):
         bagio.open_bag_streaming(str(good))
 
 
-def test_open_bag_streaming_says_how_to_reindex(tmp_path):
+def test_a_bag_left_by_a_killed_writer_is_read_with_a_warning(tmp_path):
     source = str(tmp_path / 'recording.bag')
     copy = str(tmp_path / 'killed.bag')
     bag = rosbag.Bag(source, 'w', chunk_threshold=1024)
     for index in range(200):
         bag.write('/a', Point(x=index), genpy.Time(100, index))
     bag.flush()
-    shutil.copyfile(source, copy)  # what a killed recorder leaves: no index
+    shutil.copyfile(source, copy)  # what a killed writer leaves: complete chunks, no index
     bag.close()
-    with pytest.raises(Lab3Error, match='not indexed.*rosbag reindex'):
-        bagio.open_bag_streaming(copy)
+    warnings = []
+    with bagio.open_bag_streaming(copy, warnings.append) as reader:
+        got = [m.data for m in bagio.stream_raw_messages(reader, reader.connections)]
+    assert got == [raw[1] for _, raw, _ in through_rosbag_raw(source)]
+    assert len(warnings) == 1 and 'killed.bag has no index' in warnings[0]
+    assert re.search(r'read 200 messages in \d+ chunks', warnings[0])
+
+
+def through_rosbag_raw(path):
+    with rosbag.Bag(str(path)) as bag:
+        return list(bag.read_messages(raw=True))
 
 
 def test_damaged_chunk_is_a_clear_error(tmp_path):
     path = write_bag(tmp_path / 'damaged.bag', with_ties(2000), 'bz2', chunk_threshold=64 * 1024)
     with rosbag.Bag(str(path)) as bag:
-        header = bag._chunk_headers[bag._chunks[0].pos]
+        chunk_pos = bag._chunks[0].pos
+        header = bag._chunk_headers[chunk_pos]
     with open(str(path), 'r+b') as bag_file:
         bag_file.seek(header.data_pos + header.compressed_size // 2)
         bag_file.write(b'\x00' * 64)
-    with pytest.raises(Lab3Error, match='damaged chunk'):
+    with pytest.raises(Lab3Error, match=r'damaged\.bag is damaged: the bz2 chunk at byte %d '
+                                        r'(does not decompress|decompresses to)' % chunk_pos):
         streamed(path, ['/a'])
 
 
-class _StandInEncryptor:
-    """Not rosbag's no-op encryptor, but decrypts as it does (the data is plain)."""
+def test_encrypted_bags_are_refused_with_how_to_decrypt(tmp_path):
+    path = str(write_bag(tmp_path / 'ties.bag', with_ties(50)))
+    with open(path, 'r+b') as bag_file:
+        data = bytearray(bag_file.read())
+        # The field rosbag's AES encryptor adds to the file header, in place of padding.
+        header_length = struct.unpack_from('<I', data, 13)[0]
+        extra = _field(b'encryptor', b'rosbag/AesCbcEncryptor')
+        padding_length = struct.unpack_from('<I', data, 17 + header_length)[0]
+        new = (struct.pack('<I', header_length + len(extra)) + data[17:17 + header_length]
+               + extra + struct.pack('<I', padding_length - len(extra))
+               + b' ' * (padding_length - len(extra)))
+        data[13:17 + header_length + 4 + padding_length] = new
+        bag_file.seek(0)
+        bag_file.write(data)
+    with pytest.raises(Lab3Error, match=r'ties\.bag is encrypted \(rosbag/AesCbcEncryptor\); '
+                                        r'decrypt it first: rosbag decrypt .*ties\.bag'):
+        bagio.open_bag(path)
 
-    def __getattr__(self, name):
-        return getattr(rosbag.bag._ROSBagNoEncryptor(), name)
+
+def test_the_writer_index_trim_leaves_rosbag_alone_when_its_internals_differ(tmp_path):
+    """trim_write_index touches rosbag's _connection_indexes only when it is a dict of lists."""
+    path = str(tmp_path / 'other.bag')
+    with rosbag.Bag(path, 'w', chunk_threshold=4096) as bag:
+        bag._connection_indexes = _NotADict(bag._connection_indexes)
+        for index in range(3000):
+            bag.write('/p', Point(x=index), genpy.Time(100, index))
+            bagio.trim_write_index(bag, every=500)
+        assert sum(len(entries) for entries in bag._connection_indexes.values()) == 3000
+    with bagio.open_bag(path) as bag:
+        assert [m.x for _, m, _ in bag.read_messages()] == list(range(3000))
 
 
-def test_encrypted_bags_go_through_rosbag(tmp_path, monkeypatch):
-    path = write_bag(tmp_path / 'ties.bag', with_ties(500))
-    chunk_reads = []
-    monkeypatch.setattr(bagio, '_message_records', lambda chunk: chunk_reads.append(chunk))
-    with bagio.open_bag_streaming(str(path)) as bag:
-        bag._encryptor = _StandInEncryptor()  # as if AES: the chunks would be ciphertext
-        got = [(m.topic, m.time, m.data, m.datatype, m.md5sum) for m in
-               bagio.stream_raw_messages(bag, bagio.bag_connections(bag, ['/a', '/b']))]
-    assert chunk_reads == []
-    assert got == through_rosbag(path, ['/a', '/b'])
+class _NotADict:
+    """A mapping that is not a dict: what a changed rosbag might keep."""
+
+    def __init__(self, items):
+        self._items = dict(items)
+
+    def __contains__(self, key):
+        return key in self._items
+
+    def __getitem__(self, key):
+        return self._items[key]
+
+    def __setitem__(self, key, value):
+        self._items[key] = value
+
+    def values(self):
+        return self._items.values()
+
+    def items(self):
+        return self._items.items()

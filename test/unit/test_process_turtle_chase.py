@@ -346,7 +346,7 @@ def test_not_a_bag(tmp_path):
     bag_path = tmp_path / 'notes.bag'
     bag_path.write_text('these are my notes, not a recording\n' * 50)
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/t'), 'not a readable bag|cannot open')
+    assert_one_line_error(run_script(str(bag_path), '/t'), r'notes\.bag is not a bag file')
     assert_untouched(output, tmp_path)
 
 
@@ -368,12 +368,16 @@ def test_unindexed_bag_left_by_a_killed_recorder(tmp_path):
     bag.flush()
     shutil.copyfile(recording, str(killed))
     bag.close()
-    output = prepared_output(killed)
     before = digest(str(killed))
     result = run_script(str(killed), '/turtle2/pose')
-    assert_one_line_error(result, r'not indexed.*rosbag reindex .*killed\.bag')
-    assert_untouched(output, tmp_path)
-    assert digest(str(killed)) == before
+    assert result.returncode == 0, result.stderr
+    warnings = result.stderr.splitlines()
+    assert len(warnings) == 2, result.stderr  # the bag's, and the absent target topic's
+    assert re.match(r'process_turtle_chase.py: warning: .*killed\.bag has no index \(its '
+                    r'recorder was stopped before it closed the bag\): read 300 messages',
+                    warnings[0])
+    assert result.stdout.splitlines()[3] == 'Covered distance: 2.99 TurtleSim units'
+    assert digest(str(killed)) == before  # read, never repaired in place
 
 
 def test_bag_without_the_chaser_pose(tmp_path):
@@ -422,7 +426,9 @@ def test_damaged_bag_leaves_no_output(tmp_path, sessions):
         bag_file.seek(header.data_pos + header.compressed_size // 2)
         bag_file.write(b'\xff' * 256)
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/turtle2/pose'), 'damaged chunk')
+    assert_one_line_error(run_script(str(bag_path), '/turtle2/pose'),
+                          r'damaged\.bag is damaged: the bz2 chunk at byte \d+ '
+                          r'(does not decompress|decompresses to)')
     assert_untouched(output, tmp_path)
 
 

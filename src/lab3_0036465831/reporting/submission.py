@@ -115,17 +115,24 @@ def _launch_references(launch_text, pkg):
 def _bag_topics(data):
     """Return the topics of a bag given as bytes, or None when rosbag is not importable."""
     try:
-        import rosbag
+        from lab3_0036465831.ros_io import bagio
     except ImportError:
         return None
     with tempfile.NamedTemporaryFile(suffix='.bag') as tmp:
         tmp.write(data)
         tmp.flush()
         try:
-            with rosbag.Bag(tmp.name) as bag:
+            with bagio.open_bag(tmp.name, warn=_no_warning) as bag:
+                if bag.recovery is not None:
+                    raise ValueError('it has no index (its recorder was killed)')
+                bag.check_every_chunk()
                 return set(bag.get_type_and_topic_info().topics)
-        except Exception as err:  # rosbag raises many kinds on a broken file
-            raise ValueError(str(err) or type(err).__name__) from err
+        except Lab3Error as err:
+            raise ValueError(str(err).replace(tmp.name, 'it')) from err
+
+
+def _no_warning(text):
+    """A bag without an index is a problem of the archive, said as such, not a warning."""
 
 
 def check_archive(path, check_bag_topics=True):

@@ -308,7 +308,11 @@ class BagReader:
                              genpy.Time(entry[3], entry[4]), entry[5], connection)
 
     def _through_rosbag(self, connections: Sequence) -> Iterator[RawMessage]:
-        """Read through rosbag's public API (its order on chunks that overlap in time)."""
+        """Read through rosbag's public API (its order on chunks that overlap in time).
+
+        Every chunk is checked here first, so that damage is reported as on the fast path.
+        """
+        self.check_every_chunk(connections)
         by_key = {(connection.topic, connection.md5sum): connection
                   for connection in reversed(connections)}
         checkers = {connection.id: message_checker(connection) for connection in connections}
@@ -326,17 +330,30 @@ class BagReader:
                     yield RawMessage(topic, connection.datatype, connection.md5sum,
                                      genpy.Time(t.secs, t.nsecs), raw[1], connection)
         except (rosbag.ROSBagException, struct.error, KeyError, ValueError, EOFError,
-                IndexError) as err:
-            # rosbag read the bag's structure differently; say where it is damaged.
-            self.check_every_chunk()
-            raise Lab3Error('%s cannot be read (rosbag: %s)'
-                            % (self.filename, err or type(err).__name__)) from err
+                IndexError, OSError) as err:
+            # The chunks are sound, so what rosbag trips on is its per-chunk index.
+            raise Lab3Error('%s cannot be read through rosbag, which finds it damaged: %s'
+                            % (self.filename, _error_text(err))) from err
 
-    def check_every_chunk(self) -> None:
-        """Read every chunk and check it whole; raise the damage found, if any."""
+    def check_every_chunk(self, connections: Optional[Sequence] = None) -> None:
+        """Read every chunk and check it whole; raise the damage found, if any.
+
+        Messages are checked against their types on ``connections`` (default: all).
+        """
+        connections = self.connections if connections is None else connections
+        wanted = {connection.id: self._rank[connection.id] for connection in connections}
+        checkers = {connection.id: message_checker(connection) for connection in connections}
         with _read_errors(self.filename):
             for chunk in self._index.chunks:
-                self._read_chunk(chunk, {}, {})
+                self._read_chunk(chunk, wanted, checkers)
+
+
+def _error_text(err: BaseException) -> str:
+    try:
+        text = str(err)  # rosbag's exceptions may hold None, which str() refuses
+    except TypeError:
+        text = ''
+    return text or type(err).__name__
 
 
 def _check_bytes(checker: msgcheck.Checker, data: bytes) -> Optional[str]:
@@ -475,7 +492,8 @@ def stream_raw_messages(bag: BagReader, connections: Sequence,
 def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
     """Write a bag under a temporary name beside ``path``; rename it there when complete.
 
-    If the block raises, the temporary file is removed and ``path`` is left as it was.
+    If the block raises, the temporary file is removed and ``path`` is left as it was; an
+    OSError (a full disk, a file size limit) becomes a Lab3Error naming ``path``.
 
     Args:
         path: the bag to create or replace.
@@ -504,9 +522,11 @@ def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
             os.replace(tmp_path, path)
         except OSError as err:
             raise Lab3Error('cannot write %s: %s' % (path, err.strerror)) from err
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(OSError):
             os.remove(tmp_path)
+        if isinstance(err, OSError):
+            raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
         raise
 
 

@@ -1,0 +1,10 @@
+# The bag readers' fuzz test: damaged bags (bits flipped, bytes overwritten, truncated, runs
+# zeroed, record lengths overwritten, runs duplicated; plain, bz2 and lz4 chunks, unindexed
+# and left open by a killed recorder; fixed seeds) through process_turtle_chase.py.
+# make test runs a sample of it (test/unit/test_bag_fuzz.py).
+.PHONY: fuzz
+FUZZ_COUNT ?= 1000
+FUZZ_FIRST_SEED ?= 0
+
+fuzz: setup ## fuzz the bag readers: FUZZ_COUNT (1000) damaged bags through process_turtle_chase.py; prints the counts
+	$(RUN) python3 test/bagfuzz.py --count $(FUZZ_COUNT) --first-seed $(FUZZ_FIRST_SEED)
