@@ -39,48 +39,31 @@ def _poses_in_closed_and_open_chunks(path):
     import roslz4
     with open(path, 'rb') as f:
         buf = f.read()
-    position = len(b'#ROSBAG V2.0\n')
-    position = surgery.read_record(buf, position).end  # the file header
+    first = surgery.read_record(buf, len(b'#ROSBAG V2.0\n')).end  # after the file header
     topics, closed, left_open = {}, [], []
-    while position + 8 <= len(buf):
-        try:
-            record = surgery.read_record(buf, position)
-        except struct.error:
-            break
-        if record.end > len(buf):
-            break
+    for record in surgery.complete_records(buf, first):
         fields = {field.name: field.value for field in record.fields}
         if fields.get(b'op') == b'\x05':
             if record.data_length == 0:  # the chunk the recorder left open
-                inner = buf[record.data_pos:]
                 if fields[b'compression'] == b'none':
-                    left_open = _chaser_xs(inner, topics)
+                    left_open = _chaser_xs(buf[record.data_pos:], topics)
                 break
             data = buf[record.data_pos:record.end]
             if fields[b'compression'] == b'lz4':
                 data = roslz4.decompress(data)
             closed += _chaser_xs(data, topics)
-        position = record.end
     return closed, left_open
 
 
 def _chaser_xs(data, topics):
     """The x of each complete /turtle1/pose message record in a chunk's data."""
     xs = []
-    position = 0
-    while position + 8 <= len(data):
-        try:
-            record = surgery.read_record(data, position)
-        except struct.error:
-            break
-        if record.end > len(data):
-            break
+    for record in surgery.complete_records(data, 0):
         fields = {field.name: field.value for field in record.fields}
         if fields.get(b'op') == b'\x07':
             topics[fields[b'conn']] = fields[b'topic']
         elif topics.get(fields.get(b'conn')) == b'/turtle1/pose':
             xs.append(struct.unpack_from('<f', data, record.data_pos)[0])
-        position = record.end
     return xs
 
 

@@ -288,8 +288,8 @@ def summary(results: List[Result], timeout: float) -> List[str]:
     lines.append('  read whole with bagio.read_messages: %d read, %d refused, %d tracebacks'
                  % (readers['read'], readers['refused'], readers['traceback']))
     slowest = max(results, key=lambda r: r.seconds)
-    lines.append('  slowest run: %.2f s (seed %d, %s, %s)' % (slowest.seconds, slowest.seed,
-                                                            slowest.base, slowest.kind))
+    lines.append('  slowest run: %.2f s (seed %d, %s, %s)'
+                 % (slowest.seconds, slowest.seed, slowest.base, slowest.kind))
     for result in results:
         if result.outcome in FAILURES:
             lines.append('  FAILED seed %d (%s, %s): %s: %s' % (

@@ -100,6 +100,19 @@ def data_fields(buf, record: Record) -> List[Field]:
     return read_fields(buf, record.data_pos, record.end)
 
 
+def complete_records(buf, start: int):
+    """Yield the records from ``start`` on, up to the first one the end of buf cuts off."""
+    while start + 8 <= len(buf):
+        try:
+            record = read_record(buf, start)
+        except struct.error:
+            return
+        if record.end > len(buf):
+            return
+        yield record
+        start = record.end
+
+
 def records(buf, start: int, end: int) -> List[Record]:
     """Read the records that tile buf[start:end]."""
     found = []

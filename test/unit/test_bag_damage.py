@@ -346,8 +346,8 @@ def chunk_info_counts_unknown_connection(bag):
 def message_of_an_unknown_connection(bag):
     chunk, record = bag.chaser_message()
     surgery.put_u32(bag.buf, record.field(b'conn').value_pos, 77)
-    return r'the message %s names connection 77, which the bag does not declare' % at(chunk,
-                                                                                       record)
+    return r'the message %s names connection 77, which the bag does not declare' % (
+        at(chunk, record))
 
 
 def message_of_an_unknown_op(bag):

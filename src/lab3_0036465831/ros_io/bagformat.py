@@ -254,6 +254,17 @@ def _record_header(f, pos: int, limit: int, path: str, what: str, past: str
         raise damaged(path, '%s runs past %s' % (what, past)) from None
 
 
+def _expect_record(f, pos: int, limit: int, path: str, what: str, past: str, op: int,
+                   name: str) -> Tuple[dict, int, int]:
+    """``_record_header`` for a record that must be of ``op`` (a ``name``)."""
+    fields, data_pos, data_length = _record_header(f, pos, limit, path, what, past)
+    found = _u8(fields, b'op', path, what)
+    if found != op:
+        raise damaged(path, '%s is a record of op %d, not a %s (op %d)'
+                      % (what, found, name, op))
+    return fields, data_pos, data_length
+
+
 def _connection(path: str, what: str, fields: dict, data: bytes) -> Connection:
     """Build a connection from a connection record's header fields and data."""
     conn_id = _u32(fields, b'conn', path, what)
@@ -306,11 +317,9 @@ def read_index(f, path: str) -> BagIndex:
         raise Lab3Error('%s is empty (0 bytes), not a bag file' % path)
     header_pos = _check_version(f, path)
     what = 'the file header at byte %d' % header_pos
-    fields, data_pos, data_length = _record_header(
-        f, header_pos, size, path, what, 'the end of the file (%d bytes)' % size)
-    if _u8(fields, b'op', path, what) != OP_FILE_HEADER:
-        raise damaged(path, '%s is a record of op %d, not a file header (op 3)'
-                      % (what, fields[b'op'][0]))
+    fields, data_pos, data_length = _expect_record(
+        f, header_pos, size, path, what, 'the end of the file (%d bytes)' % size,
+        OP_FILE_HEADER, 'file header')
     index_pos = _u64(fields, b'index_pos', path, what)
     connection_count = _u32(fields, b'conn_count', path, what)
     chunk_count = _u32(fields, b'chunk_count', path, what)
@@ -343,12 +352,9 @@ def _read_connections(f, path: str, size: int, position: int, count: int
     connections = {}
     for number in range(count):
         what = 'connection record %d of %d (at byte %d)' % (number + 1, count, position)
-        fields, data_pos, data_length = _record_header(
-            f, position, size, path, what, 'the end of the file (%d bytes)' % size)
-        op = _u8(fields, b'op', path, what)
-        if op != OP_CONNECTION:
-            raise damaged(path, '%s is a record of op %d, not a connection record (op 7)'
-                          % (what, op))
+        fields, data_pos, data_length = _expect_record(
+            f, position, size, path, what, 'the end of the file (%d bytes)' % size,
+            OP_CONNECTION, 'connection record')
         connection = _connection(path, what, fields, f.read(data_length))
         connections[connection.id] = connection
         position = data_pos + data_length
@@ -360,11 +366,9 @@ def _read_chunks(f, path: str, size: int, position: int, count: int, first_recor
     chunks = []
     for number in range(count):
         what = 'chunk info %d of %d (at byte %d)' % (number + 1, count, position)
-        fields, data_pos, data_length = _record_header(
-            f, position, size, path, what, 'the end of the file (%d bytes)' % size)
-        op = _u8(fields, b'op', path, what)
-        if op != OP_CHUNK_INFO:
-            raise damaged(path, '%s is a record of op %d, not a chunk info (op 6)' % (what, op))
+        fields, data_pos, data_length = _expect_record(
+            f, position, size, path, what, 'the end of the file (%d bytes)' % size,
+            OP_CHUNK_INFO, 'chunk info')
         version = _u32(fields, b'ver', path, what)
         if version != 1:
             raise damaged(path, '%s has version %d; version 1 is the only one' % (what, version))

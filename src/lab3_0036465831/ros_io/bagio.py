@@ -74,8 +74,10 @@ TopicTuple = collections.namedtuple('TopicTuple', 'msg_type message_count connec
 TypesAndTopicsTuple = collections.namedtuple('TypesAndTopicsTuple', 'msg_types topics')
 
 
-class RawMessage(collections.namedtuple('RawMessage',
-                                         'topic datatype md5sum time data connection')):
+_RAW_FIELDS = 'topic datatype md5sum time data connection'
+
+
+class RawMessage(collections.namedtuple('RawMessage', _RAW_FIELDS)):
     """One serialized message as a bag holds it.
 
     Attributes:
