@@ -155,12 +155,11 @@ def test_chunk_records_in_every_header_layout_and_connections_skipped():
         _record([(b'op', b'\x02'), (b'conn', conn), (b'time', time), (b'x', b'')], b'extra'),
     ])
     info = bagformat.Chunk(4117, 4170, len(chunk), len(chunk), 'none', 0, 2 * 10**18, {3: 4})
-    entries, counts, earliest, latest, end = bagformat.parse_chunk(
-        chunk, 'x.bag', info, {3: None}, {3: 0}, {})
-    assert [entry[2:] for entry in entries] == [
+    contents = bagformat.parse_chunk(chunk, 'x.bag', info, {3: None}, {3: 0}, {})
+    assert [entry[2:] for entry in contents.entries] == [
         (3, 1700000000, 5, data) for data in (b'python', b'c++', b'other', b'extra')]
-    assert (counts, earliest, latest, end) == ({3: 4}, 1700000000 * 10**9 + 5,
-                                               1700000000 * 10**9 + 5, len(chunk))
+    assert contents[1:] == ({3: 4}, 0, 1700000000 * 10**9 + 5, 1700000000 * 10**9 + 5,
+                            len(chunk))
 
 
 def test_trimmed_writer_writes_a_complete_indexed_bag(tmp_path):

@@ -472,10 +472,35 @@ def _decompress_readable(raw: bytes, compression: str) -> bytes:
     return b''.join(pieces)
 
 
+class ChunkContents(NamedTuple):
+    """What ``parse_chunk`` found in a chunk.
+
+    Attributes:
+        entries: (time ns, rank, connection id, secs, nsecs, message bytes) of each message
+            on a wanted connection, in file order.
+        counts: messages per connection id, for the wanted connections (for every
+            connection when reading a bag without an index).
+        others: messages on the other connections.
+        earliest, latest: the earliest and latest time (ns) of the counted messages.
+        end: the end of the last complete record (the data's length unless cut).
+    """
+
+    entries: list
+    counts: Dict[int, int]
+    others: int
+    earliest: int
+    latest: int
+    end: int
+
+
 def parse_chunk(data: bytes, path: str, chunk: Chunk, known: dict, wanted: dict,
                 checkers: dict, connections_out: Optional[dict] = None,
-                tolerate_cut: bool = False) -> Tuple[list, dict, int, int, int]:
+                tolerate_cut: bool = False) -> ChunkContents:
     """Check every record of a chunk's data; return the messages on ``wanted`` connections.
+
+    Every record's lengths and header are checked; messages on wanted connections also
+    for their time and against their type (``checkers``). Messages on other connections
+    are only counted, which keeps a chunk of messages nobody asked for cheap to pass.
 
     Args:
         data: the chunk's uncompressed data.
@@ -484,25 +509,23 @@ def parse_chunk(data: bytes, path: str, chunk: Chunk, known: dict, wanted: dict,
         known: the connection ids the bag declares.
         wanted: connection id -> rank (its place in the bag's connection order).
         checkers: connection id -> ``msgcheck.Checker``, for wanted connections.
-        connections_out: when given, connection records found in the chunk are added to
-            it (reading a bag without an index) and their ids count as known.
+        connections_out: when given (reading a bag without an index), connection records
+            found in the chunk are added to it, their ids count as known, and every
+            connection's messages are counted and timed.
         tolerate_cut: a record cut off by the end of the data (or zeros where one should
             start) ends the chunk instead of being an error: the chunk a killed recorder
             left open.
-
-    Returns:
-        (entries, counts, earliest ns, latest ns, the end of the last complete record);
-        entries are (time ns, rank, connection id, secs, nsecs, message bytes) in file
-        order; counts are messages per connection id.
     """
     entries = []
     append = entries.append
     counts: Dict[int, int] = {}
+    others = 0
     earliest = 1 << 64
     latest = -1
     position = 0
     end = len(data)
     unpack_u32 = _U32.unpack_from
+    every = connections_out is not None
     try:
         while position < end:
             if position + 4 > end:
@@ -536,7 +559,7 @@ def parse_chunk(data: bytes, path: str, chunk: Chunk, known: dict, wanted: dict,
                                        path, what)
                 op = _u8(header, b'op', path, what)
                 if op == OP_CONNECTION:
-                    if connections_out is not None:
+                    if every:
                         connection = _connection(path, what, header,
                                                  data[data_start:record_end])
                         connections_out.setdefault(connection.id, connection)
@@ -547,21 +570,25 @@ def parse_chunk(data: bytes, path: str, chunk: Chunk, known: dict, wanted: dict,
                                   'messages, op 2, and connections, op 7)' % (what, op))
                 conn_id = _u32(header, b'conn', path, what)
                 secs, nsecs = divmod(_time_ns(header, b'time', path, what), _NSEC)
-            if conn_id not in known and (connections_out is None
-                                         or conn_id not in connections_out):
-                raise damaged(path, 'the message %s names connection %d, which the bag does '
-                              'not declare' % (chunk_place(chunk, position), conn_id))
-            counts[conn_id] = counts.get(conn_id, 0) + 1
+            rank = wanted.get(conn_id)
+            if rank is None:
+                if conn_id not in known and not (every and conn_id in connections_out):
+                    raise damaged(path, 'the message %s names connection %d, which the bag '
+                                  'does not declare' % (chunk_place(chunk, position), conn_id))
+                if not every:
+                    others += 1
+                    position = record_end
+                    continue
+            if nsecs >= _NSEC:
+                raise damaged(path, 'the message %s has a time of %d nanoseconds (at most '
+                              '999999999)' % (chunk_place(chunk, position), nsecs))
             time_ns = secs * _NSEC + nsecs
             if time_ns < earliest:
                 earliest = time_ns
             if time_ns > latest:
                 latest = time_ns
-            rank = wanted.get(conn_id)
+            counts[conn_id] = counts.get(conn_id, 0) + 1
             if rank is not None:
-                if nsecs >= _NSEC:
-                    raise damaged(path, 'the message %s has a time of %d nanoseconds (at most '
-                                  '999999999)' % (chunk_place(chunk, position), nsecs))
                 checker = checkers.get(conn_id)
                 if checker is not None:
                     if checker.__class__ is int:
@@ -582,7 +609,7 @@ def parse_chunk(data: bytes, path: str, chunk: Chunk, known: dict, wanted: dict,
         if not tolerate_cut:
             raise damaged(path, 'the record %s %s' % (chunk_place(chunk, cut.position),
                                                       cut.text)) from None
-    return entries, counts, earliest, latest, position
+    return ChunkContents(entries, counts, others, earliest, latest, position)
 
 
 class _Cut(Exception):
@@ -594,22 +621,27 @@ class _Cut(Exception):
         self.text = text
 
 
-def check_chunk_summary(path: str, chunk: Chunk, counts: dict, earliest: int, latest: int,
+def check_chunk_summary(path: str, chunk: Chunk, contents: ChunkContents, wanted: dict,
                         connections: dict) -> None:
     """Check that a chunk's messages agree with its chunk info (counts, time range)."""
-    if counts != chunk.counts:
-        for conn_id in sorted(set(counts) | set(chunk.counts)):
-            found, said = counts.get(conn_id, 0), chunk.counts.get(conn_id, 0)
-            if found != said:
-                topic = connections[conn_id].topic if conn_id in connections else '?'
-                raise damaged(path, 'the chunk at byte %d holds %d messages on connection %d '
-                              '(%s), but its chunk info says %d'
-                              % (chunk.pos, found, conn_id, topic, said))
-    if counts and (earliest < chunk.start_ns or latest > chunk.end_ns):
+    for conn_id in sorted(set(wanted) & (set(chunk.counts) | set(contents.counts))):
+        found, said = contents.counts.get(conn_id, 0), chunk.counts.get(conn_id, 0)
+        if found != said:
+            topic = connections[conn_id].topic if conn_id in connections else '?'
+            raise damaged(path, 'the chunk at byte %d holds %d messages on connection %d '
+                          '(%s), but its chunk info says %d'
+                          % (chunk.pos, found, conn_id, topic, said))
+    found = sum(contents.counts.values()) + contents.others
+    said = sum(chunk.counts.values())
+    if found != said:
+        raise damaged(path, 'the chunk at byte %d holds %d messages, but its chunk info counts %d'
+                      % (chunk.pos, found, said))
+    if contents.counts and (contents.earliest < chunk.start_ns
+                            or contents.latest > chunk.end_ns):
         raise damaged(path, 'the chunk at byte %d holds messages from %.9f s to %.9f s, outside '
                       'the %.9f s to %.9f s its chunk info says'
-                      % (chunk.pos, earliest / 1e9, latest / 1e9, chunk.start_ns / 1e9,
-                         chunk.end_ns / 1e9))
+                      % (chunk.pos, contents.earliest / 1e9, contents.latest / 1e9,
+                         chunk.start_ns / 1e9, chunk.end_ns / 1e9))
 
 
 # A bag without an index ----------------------------------------------------------------
@@ -649,11 +681,12 @@ def _recover(f, path: str, size: int, position: int) -> BagIndex:
                           compression, 0, 0, {})
             data = read_chunk(f, path, chunk)
             # A chunk that is complete in the file must parse to its end, as in any bag.
-            _, counts, earliest, latest, end = parse_chunk(
-                data, path, chunk, {}, {}, {}, connections_out=connections,
-                tolerate_cut=left_open)
+            contents = parse_chunk(data, path, chunk, {}, {}, {}, connections_out=connections,
+                                   tolerate_cut=left_open)
+            counts, end = contents.counts, contents.end
             if counts:
-                chunks.append(chunk._replace(start_ns=earliest, end_ns=latest, counts=counts))
+                chunks.append(chunk._replace(start_ns=contents.earliest, end_ns=contents.latest,
+                                             counts=counts))
             if left_open:
                 if compression == 'none':
                     position = data_pos + end

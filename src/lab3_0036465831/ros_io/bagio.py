@@ -18,14 +18,16 @@ The API:
   ``get_type_and_topic_info(topic_filters=None)`` (``frequency`` is None),
   ``get_message_count(topic_filters=None)``, ``get_start_time()``, ``get_end_time()``,
   ``filename``, ``size``, ``close()``, and a ``with`` block. It also has ``connections``
-  (``bagformat.Connection``: id, topic, datatype, md5sum, msg_def, header) and
+  (``bagformat.Connection``: id, topic, datatype, md5sum, msg_def, header, bag),
+  ``connections_on(topics)``, ``check_every_chunk()`` (read it all, raise any damage) and
   ``recovery`` (None, or what was read of a bag without an index).
 - ``bag_connections(bag, topics)``, ``bag_topics(bag)``, ``count_messages(bag,
   connections)``: what is in it, from the index alone.
-- ``stream_raw_messages(bag, connections, progress=None)``: ``RawMessage``s (serialized,
-  checked against their type), in ``read_messages``' order.
-- ``message_class(connection)``: the genpy class of a connection's type, built from the
-  definition in the bag.
+- ``stream_raw_messages(bag, connections, progress=None)``: ``RawMessage``s (topic,
+  datatype, md5sum, time, data, connection; checked against their type), in
+  ``read_messages``' order.
+- ``message_class(connection)``, ``message_checker(connection)``: the genpy class of a
+  connection's type, built from the definition in the bag, and the check of its bytes.
 - ``atomic_bag_writer(path, compression='none')``: write a bag under a temporary name,
   renamed into place when complete; ``trim_write_index(bag)`` keeps its memory flat.
 
@@ -49,6 +51,7 @@ attributes. Bags whose chunks overlap in time (rare: written out of time order) 
 through ``rosbag.Bag.read_messages`` instead, the public API, so that the order is
 rosbag's exactly.
 """
+import bisect
 import collections
 import contextlib
 import os
@@ -255,13 +258,12 @@ class BagReader:
 
     def _read_chunk(self, chunk, wanted: dict, checkers: dict) -> list:
         data = bagformat.read_chunk(self._file, self.filename, chunk)
-        entries, counts, earliest, latest, _ = bagformat.parse_chunk(
-            data, self.filename, chunk, self._index.connections, wanted, checkers,
-            tolerate_cut=chunk.size is None)
+        contents = bagformat.parse_chunk(data, self.filename, chunk, self._index.connections,
+                                         wanted, checkers, tolerate_cut=chunk.size is None)
         if self.recovery is None:
-            bagformat.check_chunk_summary(self.filename, chunk, counts, earliest, latest,
+            bagformat.check_chunk_summary(self.filename, chunk, contents, wanted,
                                           self._index.connections)
-        return entries
+        return contents.entries
 
     def _stream_chunks(self, connections: Sequence, checkers: dict,
                        progress: Optional[Callable[[float], None]]) -> Iterator[RawMessage]:
@@ -280,10 +282,8 @@ class BagReader:
                 pending.extend(self._read_chunk(chunk, wanted, checkers))
                 pending.sort(key=_order_key)
             if index + 1 < len(chunks):
-                next_start = chunks[index + 1].start_ns
-                ready = 0
-                while ready < len(pending) and pending[ready][0] < next_start:
-                    ready += 1
+                # pending is sorted, and (t,) sorts before every entry (t, ...).
+                ready = bisect.bisect_left(pending, (chunks[index + 1].start_ns,))
             else:
                 ready = len(pending)
             for entry in pending[:ready]:
