@@ -63,7 +63,8 @@ def _load(bag_path, count, skip_seconds):
     from lab3_0036465831.ros_io import bagio
     import tf2_py
     core = tf2_py.BufferCore(rospy.Duration(3600.0))
-    # Transforms read from a bag are rosbag's own classes; tf2 warns but reads them right.
+    # Transforms read from a bag are classes built from its definitions; tf2 warns but reads
+    # them right.
     warnings.filterwarnings('ignore', message='(translation|rotation) should be of type')
     scans = []
     with bagio.open_bag(bag_path) as bag:

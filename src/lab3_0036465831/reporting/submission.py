@@ -113,7 +113,7 @@ def _launch_references(launch_text, pkg):
 
 
 def _bag_topics(data):
-    """Return the topics of a bag given as bytes, or None when rosbag is not importable."""
+    """Return the topics of a bag given as bytes, or None when bagio is not importable."""
     try:
         from lab3_0036465831.ros_io import bagio
     except ImportError:
