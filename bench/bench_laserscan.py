@@ -549,13 +549,13 @@ def _expected_map_stamps(bag_path, stamps, start, duration):
     stops, and a lookup that waits for a later transform never returns.
     """
     import genpy
-    import rosbag
+    from lab3_0036465831.ros_io import bagio
     import rospy
     import tf2_py
     from lab3_0036465831.core.planar import pose_from_transform, poses_equal
     core = tf2_py.BufferCore(rospy.Duration(3600.0))
     frames = {}
-    with rosbag.Bag(bag_path) as bag:
+    with bagio.open_bag(bag_path) as bag:
         begin = rospy.Time.from_sec(bag.get_start_time() + start)
         for topic, message, _ in bag.read_messages(topics=['/tf_static']):
             for transform in message.transforms:
@@ -586,8 +586,8 @@ def _expected_map_stamps(bag_path, stamps, start, duration):
 
 def bench_live_map(master, bag_path, seconds, scanner_hz):
     """A growing map of every scan at a live scanner's rate; print delays and map size."""
-    import rosbag
-    with rosbag.Bag(bag_path) as bag:
+    from lab3_0036465831.ros_io import bagio
+    with bagio.open_bag(bag_path) as bag:
         scan_hz = bag.get_message_count(SCAN_TOPIC) / (bag.get_end_time() - bag.get_start_time())
     rate = scanner_hz / scan_hz
     print('Live map: %g s of %s from %g s in at -r %.3g (a %g Hz scanner), every scan '
@@ -668,7 +668,7 @@ def main(argv=None):
                 bench_replay(master, args.bag, rates, args.runs)
             if not args.no_live:
                 bench_live_map(master, args.bag, args.live_seconds, args.live_hz)
-    except (RuntimeError, OSError, subprocess.SubprocessError) as err:
+    except (Lab3Error, RuntimeError, OSError, subprocess.SubprocessError) as err:
         print('bench_laserscan.py: %s' % err, file=sys.stderr)
         return 1
     return 0

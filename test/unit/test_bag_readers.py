@@ -104,7 +104,8 @@ def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys)
     bench = surgery.load_tool(os.path.join(TOP, 'bench', 'bench_laserscan.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
-    assert bench.main(['--bag', path, '--scans', '10', '--repeats', '1', '--no-replay']) == 1
+    assert bench.main(['--bag', path, '--scans', '10', '--repeats', '1', '--no-replay',
+                       '--no-live']) == 1
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and re.match(r'bench_laserscan\.py: ' + pattern, lines[0]), lines
 
