@@ -250,7 +250,7 @@ def _bad(tmp_path, kind):
 
 @pytest.mark.parametrize('kind, match', [
     ('missing bag', 'no such file'),
-    ('not a bag', 'not a readable bag file'),
+    ('not a bag', 'is not a bag file'),
     ('no tf', 'has no /tf or /tf_static'),
     ('bad extension', 'must end in .png, .svg, .pdf, .dot'),
     ('no folder', 'does not exist'),
