@@ -14,7 +14,6 @@ import collections
 import os
 import struct
 import sys
-import time
 
 import genmsg
 import genpy
@@ -24,6 +23,7 @@ from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.core import chase
 from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.reporting.progress import ProgressBar
 from lab3_0036465831.msg import ChaserStatus
 
 CHASER_POSE_TOPIC = '/turtle1/pose'
@@ -160,36 +160,6 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
                        written, output_path, tracker.pose_count)
 
 
-class _ProgressBar:
-    """A one-line progress bar on a terminal; silent when the stream is not one."""
-
-    WIDTH = 30
-
-    def __init__(self, stream) -> None:
-        self._stream = stream
-        self._enabled = stream.isatty()
-        self._last_draw = 0.0
-        self._drawn = False
-
-    def __call__(self, fraction: float) -> None:
-        now = time.monotonic()
-        if not self._enabled or (now - self._last_draw < 0.1 and fraction < 1.0):
-            return
-        self._last_draw = now
-        filled = int(round(fraction * self.WIDTH))
-        self._stream.write('\rreading [%s%s] %3d%%' % ('#' * filled, '-' * (self.WIDTH - filled),
-                                                       int(fraction * 100)))
-        self._stream.flush()
-        self._drawn = True
-
-    def close(self) -> None:
-        """Erase the bar so the terminal shows only the results."""
-        if self._drawn:
-            self._stream.write('\r' + ' ' * (self.WIDTH + 16) + '\r')
-            self._stream.flush()
-            self._drawn = False
-
-
 def main(argv=None) -> int:
     """Run the script; returns the exit status."""
     parser = argparse.ArgumentParser(
@@ -203,7 +173,7 @@ def main(argv=None) -> int:
                              'and the speed (.png, .svg or .pdf)')
     args = parser.parse_args(argv)
 
-    progress = _ProgressBar(sys.stderr)
+    progress = ProgressBar(sys.stderr)
 
     def warn(text: str) -> None:
         progress.close()

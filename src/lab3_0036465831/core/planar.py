@@ -46,14 +46,32 @@ def transform_points(x: np.ndarray, y: np.ndarray, pose: Pose) -> Tuple[np.ndarr
     tx, ty, _, qx, qy, qz, qw = pose
     if is_yaw_only(qx, qy):
         return rotate_translate(x, y, yaw_from_quaternion(qz, qw), tx, ty)
+    r00, r01, r10, r11 = planar_rotation(pose)
+    return tx + r00 * x + r01 * y, ty + r10 * x + r11 * y
+
+
+def planar_rotation(pose: Pose) -> Tuple[float, float, float, float]:
+    """Return how ``pose`` maps the x-y plane: the 2x2 top-left block of its rotation.
+
+    For a yaw-only rotation this is ``[[cos, -sin], [sin, cos]]`` of the yaw
+    ``2 * atan2(z, w)``; otherwise the first two rows and columns of the rotation matrix of
+    the normalised quaternion (points with z = 0 in, z of the result dropped).
+
+    Args:
+        pose: (tx, ty, tz, qx, qy, qz, qw).
+
+    Returns:
+        (r00, r01, r10, r11).
+    """
+    _, _, _, qx, qy, qz, qw = pose
+    if is_yaw_only(qx, qy):
+        yaw = yaw_from_quaternion(qz, qw)
+        cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+        return cos_yaw, -sin_yaw, sin_yaw, cos_yaw
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
-    # First two rows (x and y outputs) and first two columns (z = 0 input) of R(q).
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qz * qw)
-    r10 = 2.0 * (qx * qy + qz * qw)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    return tx + r00 * x + r01 * y, ty + r10 * x + r11 * y
+    return (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qz * qw),
+            2.0 * (qx * qy + qz * qw), 1.0 - 2.0 * (qx * qx + qz * qz))
 
 
 def pose_from_transform(transform) -> Pose:
