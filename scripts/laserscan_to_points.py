@@ -2,6 +2,7 @@
 """Task 4: laser scans transformed into the fixed frame, optionally accumulated into a map."""
 import rospy
 import tf2_ros
+from nav_msgs.msg import OccupancyGrid
 from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import LaserScan, PointCloud2
 from visualization_msgs.msg import Marker
@@ -12,6 +13,8 @@ from lab3_0036465831.ros_io.point_cloud import XYZCloud
 from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transform_points
 from lab3_0036465831.core.point_map import PointMap
 from lab3_0036465831.core.scan_geometry import ScanProjector
+from lab3_0036465831.core.occupancy_grid import optional_resolution
+from lab3_0036465831.ros_io.grid_msgs import LiveGrid
 
 POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
@@ -56,6 +59,8 @@ class LaserScanToPoints:
             points, dropping the oldest (with one warning).
         ~publish_cloud (bool, False): beyond the assignment; also publish the marker's
             points as a sensor_msgs/PointCloud2 on points_cloud.
+        ~grid_resolution (float, 0.0): beyond the assignment; when > 0 and accumulating,
+            also map the processed scans into an occupancy grid with cells of this size (m).
 
     Subscribes:
         scan (sensor_msgs/LaserScan): remap it to the sensor's topic.
@@ -66,6 +71,8 @@ class LaserScanToPoints:
             scan callback.
         points_cloud (sensor_msgs/PointCloud2): with ~publish_cloud, the same points
             (x, y, z float32) with the marker's header, after each marker.
+        map (nav_msgs/OccupancyGrid): with ~grid_resolution, latched, in the fixed frame,
+            at most every 0.5 s of the scans' stamps.
 
     Without accumulation every scan is shown, even one from an unchanged pose: the
     identical-pose rule of Task 4 g) belongs to the accumulation.
@@ -114,6 +121,7 @@ class LaserScanToPoints:
         if self.publish_cloud:
             self.cloud_publisher = rospy.Publisher('points_cloud', PointCloud2,
                                                    queue_size=queue_size)
+        self.live_grid, self.map_publisher = self._make_live_grid()
         # The ranges arrive as numpy arrays (genpy's deserialize_numpy), not a Python float
         # per beam. No queue bound: rospy would drop all but the newest scans of each read
         # from the socket whenever the node lags, and every scan counts for the map (and
@@ -161,6 +169,7 @@ class LaserScanToPoints:
         x, y = transform_points(x, y, pose)
         if self.accumulate_points:
             self._accumulate(x, y)
+            self._add_to_grid(scan, pose)
         else:
             # Task 4 e): only the latest scan is shown.
             self.points_marker.points.clear()
@@ -185,8 +194,29 @@ class LaserScanToPoints:
     def _restart_map(self):
         """Start the map and the scan count over, after a restart of the playback."""
         self.point_map.clear()
+        if self.live_grid is not None:
+            self.live_grid.clear()
         self.scans_since_start = 0
         self.previous_pose = None
+
+    def _make_live_grid(self):
+        """Return (LiveGrid, its latched map publisher) for ~grid_resolution, or Nones."""
+        resolution = optional_resolution(_number_param('~grid_resolution', 0.0, float))
+        if resolution is None:
+            return None, None
+        if not self.accumulate_points:
+            rospy.logwarn('~grid_resolution needs ~accumulate_points; no map is published')
+            return None, None
+        map_class = numpy_msg(OccupancyGrid)
+        publisher = rospy.Publisher('map', map_class, queue_size=1, latch=True)
+        return LiveGrid(resolution, self.lookup_fixed_frame, map_class), publisher
+
+    def _add_to_grid(self, scan, pose):
+        """Map a processed scan into the occupancy grid; publish the grid when due."""
+        if self.live_grid is not None:
+            grid = self.live_grid.add(scan, pose)
+            if grid is not None:
+                self.map_publisher.publish(grid)
 
 
 if __name__ == '__main__':

@@ -33,7 +33,7 @@ add, so they are slower here, and they would add a dependency; numpy is enough.
 from __future__ import annotations
 
 import math
-from typing import List, NamedTuple, Optional, Sequence, Tuple
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
