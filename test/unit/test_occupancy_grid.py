@@ -85,7 +85,10 @@ def test_misses_and_hits_match_the_cell_by_cell_reference(origin, yaw):
     # Cells whose centre lies on a polygon edge may go either way: allow a handful.
     assert np.count_nonzero(misses != expected) <= 5 + 0.002 * expected.sum()
     assert expected.sum() > 500
-    np.testing.assert_array_equal(hits, hit_cells(info, origin, yaw, angles, ranges))
+    reference_hits = hit_cells(info, origin, yaw, angles, ranges)
+    # End points a rounding error from a cell edge may land either side.
+    assert hits.sum() == reference_hits.sum() == ranges.size
+    assert np.count_nonzero(hits != reference_hits) <= 4
 
 
 def test_a_beam_without_a_return_clears_up_to_the_clear_range_and_marks_nothing():
