@@ -1,0 +1,443 @@
+"""scripts/bag_to_map.py on bags written here, on the stand-ins' ground truth and real data.
+
+The map is read back from the PGM and YAML the script wrote (parsed here), and measured
+against the truth the bag was made from: the FER floor plan's walls, the scan end points
+and the laser's positions computed here from the simulated poses (not through tf).
+"""
+import math
+import os
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import rosbag
+import rospy
+import yaml
+from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import LaserScan
+from tf2_msgs.msg import TFMessage
+
+from lab3_0036465831.core.occupancy_grid import GridInfo, cell_centres
+from lab3_0036465831.reporting import grid_quality
+from lab3_0036465831.standins.fer import floorplan, mission
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
+REAL = os.path.abspath(os.path.join(REPO, '..', 'shared', 'data', 'real'))
+sys.path.insert(0, os.path.join(REPO, 'scripts'))
+import bag_to_map  # noqa: E402
+
+START = mission.START_TIME
+# A short stretch of the FER mission: the main corridor, into a south room and round it.
+WAYPOINTS = ((3.0, 11.5), (27.5, 11.5), (27.5, 8.0), (29.5, 5.5), (27.5, 3.0), (25.5, 5.5))
+
+
+def read_map(prefix):
+    """Return (values, info) from PREFIX.pgm and PREFIX.yaml, parsed here."""
+    with open(prefix + '.yaml') as stream:
+        meta = yaml.safe_load(stream)
+    with open(os.path.join(os.path.dirname(prefix), meta['image']), 'rb') as stream:
+        data = stream.read()
+    match = re.match(rb'P5\n# CREATOR: map_saver\.cpp [0-9.]+ m/pix\n(\d+) (\d+)\n255\n', data)
+    assert match, data[:80]
+    cols, rows = int(match.group(1)), int(match.group(2))
+    pixels = np.frombuffer(data[match.end():], dtype=np.uint8).reshape(rows, cols)[::-1]
+    assert set(np.unique(pixels)) <= {0, 205, 254}
+    values = np.select([pixels == 0, pixels == 254], [100, 0], -1).astype(np.int8)
+    x0, y0, yaw = meta['origin']
+    assert yaw == 0.0
+    return values, GridInfo(meta['resolution'], x0, y0, rows, cols)
+
+
+def run(*args):
+    """Run main() in this process; return (exit status, stdout, stderr)."""
+    return bag_to_map.main([str(arg) for arg in args])
+
+
+@pytest.fixture(scope='module')
+def fer_mission(tmp_path_factory):
+    """A short FER-like mission bag, with its truth: (bag path, MissionData, plan)."""
+    plan = floorplan.ground_floor()
+    trajectory = mission.mission(WAYPOINTS, still_start=1.0, still_end=0.5)
+    data = mission.simulate(plan, trajectory, seed=7)
+    path = str(tmp_path_factory.mktemp('fer') / 'corridor.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        mission.write_bag(bag, data)
+    return path, data, plan, trajectory
+
+
+def truth_of(data, trajectory):
+    """Return the scans' end points and the laser's positions, from the simulation."""
+    origins, headings = mission.laser_poses(*trajectory.at(data.scan_times))
+    angles = mission.ANGLE_MIN + np.arange(mission.BEAM_COUNT) * mission.ANGLE_INCREMENT
+    ranges = data.scan_ranges.astype(np.float64)
+    valid = (ranges > 0) & (ranges >= mission.RANGE_MIN) & (ranges < mission.RANGE_MAX)
+    directions = headings[:, None] + angles[None, :]
+    x = origins[:, 0:1] + ranges * np.cos(directions)
+    y = origins[:, 1:2] + ranges * np.sin(directions)
+    return np.column_stack([x[valid], y[valid]]), origins
+
+
+def test_a_fer_like_mission_maps_onto_the_floor_plan(fer_mission, tmp_path, capsys):
+    bag, data, plan, trajectory = fer_mission
+    prefix = str(tmp_path / 'corridor')
+    assert run(bag, '-o', prefix) == 0
+    out = capsys.readouterr().out
+    assert 'Scans on /scan_front (frame laser): %d read, %d used' % (
+        data.scan_times.size, data.scan_times.size) in out
+    assert re.search(r'Map in frame map: \d+ x \d+ cells of 0\.050 m', out)
+    values, info = read_map(prefix)
+    end_points, laser_path = truth_of(data, trajectory)
+    quality = grid_quality.evaluate(
+        values, info, grid_quality.segment_samples(plan.select(), 0.01), end_points,
+        laser_path, sample_slack=0.005)
+    print(quality)
+    assert quality.occupied_cells > 1000
+    assert quality.on_walls >= 0.95
+    assert quality.walls_found >= 0.90
+    assert quality.path_free == 1.0
+
+
+def test_the_files_are_map_saver_s(fer_mission, tmp_path, capsys):
+    bag = fer_mission[0]
+    prefix = str(tmp_path / 'out')
+    assert run(bag, '-o', prefix + '.yaml', '--resolution', '0.1') == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == 'Wrote %s.pgm, %s.yaml, %s.png' % (prefix, prefix, prefix)
+    with open(prefix + '.yaml') as stream:
+        text = stream.read()
+    assert re.fullmatch(r'image: out\.pgm\nresolution: 0\.100000\n'
+                        r'origin: \[-?\d+\.\d{6}, -?\d+\.\d{6}, 0\.000000\]\nnegate: 0\n'
+                        r'occupied_thresh: 0\.65\nfree_thresh: 0\.196\n\n', text), text
+    values, info = read_map(prefix)
+    occupied = np.count_nonzero(values == 100)
+    assert 'Cells: %d occupied, %d free, %d unknown' % (
+        occupied, np.count_nonzero(values == 0), np.count_nonzero(values == -1)) in lines
+    from PIL import Image
+    picture = np.asarray(Image.open(prefix + '.png').convert('RGB'))
+    red = (picture[..., 0] > 200) & (picture[..., 1] < 60) & (picture[..., 2] < 60)
+    assert red.sum() > 100
+    assert sorted(os.listdir(str(tmp_path))) == ['out.pgm', 'out.png', 'out.yaml']
+
+
+def tf_bag(path, scans, tf_stamps, tf_class=TFMessage, slash='', frames=('map', 'laser'),
+           scan_topic='/scan', extra_topics=()):
+    """Write a bag: a laser moving along x in ``frames[0]``, scans of a wall at x = 5."""
+    parent, child = frames
+    with rosbag.Bag(path, 'w') as bag:
+        for stamp in tf_stamps:
+            transform = TransformStamped()
+            transform.header.stamp = rospy.Time.from_sec(stamp)
+            transform.header.frame_id = slash + parent
+            transform.child_frame_id = slash + child
+            transform.transform.translation.x = 0.1 * (stamp - 100.0)
+            transform.transform.rotation.w = 1.0
+            bag.write('/tf', tf_class(transforms=[transform]), rospy.Time.from_sec(stamp))
+        for stamp in scans:
+            for topic in (scan_topic,) + tuple(extra_topics):
+                scan = LaserScan()
+                scan.header.stamp = rospy.Time.from_sec(stamp)
+                scan.header.frame_id = slash + child
+                scan.angle_min = -0.5
+                scan.angle_increment = 0.01
+                scan.angle_max = 0.5
+                scan.range_min = 0.1
+                scan.range_max = 20.0
+                x = 0.1 * (stamp - 100.0)
+                angles = -0.5 + 0.01 * np.arange(101)
+                ranges = (5.0 - x) / np.cos(angles)
+                ranges[::7] = np.nan
+                ranges[3::11] = 0.0
+                ranges[5::13] = np.inf
+                scan.ranges = ranges.tolist()
+                bag.write(topic, scan, rospy.Time.from_sec(stamp))
+    return path
+
+
+def test_tf1_era_bags_map_the_same(tmp_path, capsys):
+    from tf.msg import tfMessage
+    scans = [100.05 + 0.1 * index for index in range(20)]
+    stamps = [100.0 + 0.1 * index for index in range(22)]
+    modern = tf_bag(str(tmp_path / 'modern.bag'), scans, stamps)
+    old = tf_bag(str(tmp_path / 'old.bag'), scans, stamps, tf_class=tfMessage, slash='/')
+    assert run(modern, '-o', tmp_path / 'modern') == 0
+    assert run(old, '-o', tmp_path / 'old', '--fixed-frame', '/map') == 0
+    capsys.readouterr()
+    for extension in ('.pgm', '.yaml'):
+        with open(str(tmp_path / ('modern' + extension)), 'rb') as first, \
+                open(str(tmp_path / ('old' + extension)), 'rb') as second:
+            assert first.read() == second.read().replace(b'old.pgm', b'modern.pgm')
+    values, info = read_map(str(tmp_path / 'modern'))
+    centres = cell_centres(info, values == 100)
+    assert centres.shape[0] > 5
+    assert np.all(np.abs(centres[:, 0] - 5.0) <= 0.05 + 0.1)
+
+
+def test_scans_the_tf_does_not_cover_are_skipped_and_counted(tmp_path, capsys):
+    scans = [99.0, 99.5] + [100.05 + 0.1 * index for index in range(10)] + [105.0, 106.0]
+    stamps = [100.0 + 0.1 * index for index in range(12)]
+    bag = tf_bag(str(tmp_path / 'gaps.bag'), scans, stamps)
+    assert run(bag, '-o', tmp_path / 'gaps', '--every-n', '1') == 0
+    out = capsys.readouterr().out
+    assert 'Scans on /scan (frame laser): 14 read, 10 used, 4 skipped' in out
+    assert '  skipped: 2 after the last tf' in out
+    assert '  skipped: 2 before the first tf' in out
+    assert run(bag, '-o', tmp_path / 'half', '--every-n', '2') == 0
+    out = capsys.readouterr().out
+    assert '14 read, 5 used, 2 skipped, 7 passed over (--every-n)' in out
+
+
+def test_several_scan_topics_need_a_choice(tmp_path, capsys):
+    scans = [100.05 + 0.1 * index for index in range(5)]
+    stamps = [100.0 + 0.1 * index for index in range(7)]
+    bag = tf_bag(str(tmp_path / 'two.bag'), scans, stamps, extra_topics=('/scan_rear',))
+    assert run(bag, '-o', tmp_path / 'm') == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1
+    assert 'has 2 LaserScan topics (/scan, /scan_rear); choose one with --scan-topic' in err
+    assert run(bag, '-o', tmp_path / 'm', '--scan-topic', 'scan_rear') == 0
+    assert 'Scans on /scan_rear' in capsys.readouterr().out
+
+
+def test_two_robots_in_one_tree_map_into_its_root(tmp_path, capsys):
+    path = str(tmp_path / 'robots.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        for index in range(12):
+            stamp = rospy.Time.from_sec(100.0 + 0.1 * index)
+            transforms = []
+            for name, y in (('r1', 0.0), ('r2', 3.0)):
+                for parent, child, dx in (('map', name + '/odom', 0.0),
+                                          (name + '/odom', name + '/laser', 0.05 * index)):
+                    transform = TransformStamped()
+                    transform.header.stamp = stamp
+                    transform.header.frame_id = parent
+                    transform.child_frame_id = child
+                    transform.transform.translation.x = dx
+                    transform.transform.translation.y = y if parent == 'map' else 0.0
+                    transform.transform.rotation.w = 1.0
+                    transforms.append(transform)
+            bag.write('/tf', TFMessage(transforms=transforms), stamp)
+            if 0 < index < 11:
+                for name in ('r1', 'r2'):
+                    scan = LaserScan()
+                    scan.header.stamp = stamp
+                    scan.header.frame_id = name + '/laser'
+                    scan.angle_min, scan.angle_increment = -0.3, 0.01
+                    scan.range_min, scan.range_max = 0.1, 10.0
+                    scan.ranges = [4.0] * 61
+                    bag.write('/%s/scan' % name, scan, stamp)
+    for name, y in (('r1', 0.0), ('r2', 3.0)):
+        assert run(path, '-o', tmp_path / name, '--scan-topic', '/%s/scan' % name) == 0
+        out = capsys.readouterr().out
+        assert 'Map in frame map:' in out and '10 used' in out
+        values, info = read_map(str(tmp_path / name))
+        walls = cell_centres(info, values == 100)
+        assert walls.shape[0] > 0
+        assert np.all(np.abs(walls[:, 1] - y) < 1.5)
+
+
+def no_scans_bag(path):
+    with rosbag.Bag(path, 'w') as bag:
+        transform = TransformStamped()
+        transform.header.stamp = rospy.Time(100)
+        transform.header.frame_id, transform.child_frame_id = 'map', 'base'
+        transform.transform.rotation.w = 1.0
+        bag.write('/tf', TFMessage(transforms=[transform]), rospy.Time(100))
+    return path
+
+
+def no_tf_bag(path):
+    with rosbag.Bag(path, 'w') as bag:
+        scan = LaserScan()
+        scan.header.stamp = rospy.Time(100)
+        scan.header.frame_id = 'laser'
+        scan.angle_increment, scan.range_max = 0.01, 10.0
+        scan.ranges = [1.0] * 10
+        bag.write('/scan', scan, rospy.Time(100))
+    return path
+
+
+def garbage(path, content):
+    with open(path, 'wb') as stream:
+        stream.write(content)
+    return path
+
+
+@pytest.mark.parametrize('make, options, message', [
+    (lambda d: str(d / 'missing.bag'), [], 'no such file'),
+    (lambda d: garbage(str(d / 'empty.bag'), b''), [], 'is empty'),
+    (lambda d: garbage(str(d / 'text.bag'), b'not a bag at all\n' * 100), [],
+     'not a readable bag'),
+    (lambda d: no_scans_bag(str(d / 'tfonly.bag')), [], 'has no LaserScan topic'),
+    (lambda d: no_tf_bag(str(d / 'notf.bag')), [], 'has no tf'),
+    (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),
+     ['--scan-topic', '/nope'], 'has no topic /nope; its LaserScan topics: /scan'),
+    (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),
+     ['--scan-topic', '/tf'], 'carries tf2_msgs/TFMessage'),
+    (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),
+     ['--fixed-frame', 'odom'], 'frame odom is not in the tf'),
+    (lambda d: tf_bag(str(d / 'late.bag'), [200.0], [100.0, 100.1]), [],
+     'no scan on /scan could be placed in frame map (1 after the last tf)'),
+])
+def test_bad_input_is_one_line_and_no_output(tmp_path, capsys, make, options, message):
+    bag = make(tmp_path)
+    out_dir = tmp_path / 'out'
+    out_dir.mkdir()
+    (out_dir / 'm.pgm').write_bytes(b'old')
+    assert run(bag, '-o', out_dir / 'm', *options) == 1
+    captured = capsys.readouterr()
+    assert captured.out == ''
+    assert captured.err.startswith('bag_to_map.py: error: ')
+    assert captured.err.count('\n') == 1 and message in captured.err, captured.err
+    assert sorted(os.listdir(str(out_dir))) == ['m.pgm']
+    assert (out_dir / 'm.pgm').read_bytes() == b'old'
+
+
+def test_the_script_itself_exits_cleanly(tmp_path):
+    result = subprocess.run([SCRIPT, str(tmp_path / 'none.bag'), '-o', str(tmp_path / 'x')],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            universal_newlines=True, timeout=120)
+    assert result.returncode == 1
+    assert result.stderr == 'bag_to_map.py: error: no such file: %s\n' % (tmp_path / 'none.bag')
+    result = subprocess.run([SCRIPT, 'x.bag', '-o', 'y', '--resolution', '-1'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            universal_newlines=True, timeout=120)
+    assert result.returncode == 2 and 'must be a positive number' in result.stderr
+    assert 'Traceback' not in result.stderr
+
+
+def test_an_unwritable_output_leaves_nothing(fer_mission, tmp_path, capsys):
+    (tmp_path / 'm.png').mkdir()
+    assert run(fer_mission[0], '-o', tmp_path / 'm', '--resolution', '0.2') == 1
+    assert 'a directory of that name is in the way' in capsys.readouterr().err
+    assert sorted(os.listdir(str(tmp_path))) == ['m.png']
+    assert run(fer_mission[0], '-o', tmp_path / 'nodir' / 'm') == 1
+    assert 'output directory does not exist' in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ Stage worlds
+
+def stage_truth(world_path, bag_path):
+    """Return the true walls (world cells' faces) in the bag's odom frame, and the slack."""
+    from lab3_0036465831.standins.stage.sim import OccupancyGrid
+    from lab3_0036465831.standins.stage.world import load_world
+    world = load_world(world_path)
+    grid = OccupancyGrid(world)
+    samples = grid_quality.cell_samples(grid.laser, grid.x0, grid.y0, grid.resolution)
+    # odom as the bag has it: the robot's first odom pose is its world start pose.
+    with rosbag.Bag(bag_path) as bag:
+        for _, message, _ in bag.read_messages(topics=['/tf']):
+            first = [t for t in message.transforms if t.child_frame_id.lstrip('/')
+                     == 'base_footprint']
+            if first:
+                t = first[0].transform
+                break
+    odom_yaw = 2 * math.atan2(t.rotation.z, t.rotation.w)
+    start = world.robot.pose
+    # world <- odom: start (world) composed with the inverse of start (odom).
+    yaw = start.yaw - odom_yaw
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    tx = start.x - (cos_yaw * t.translation.x - sin_yaw * t.translation.y)
+    ty = start.y - (sin_yaw * t.translation.x + cos_yaw * t.translation.y)
+    # odom <- world, applied to the samples.
+    dx, dy = samples[:, 0] - tx, samples[:, 1] - ty
+    odom = np.column_stack([cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy])
+    return odom, grid.resolution * math.sqrt(0.5)
+
+
+def bag_truth(bag_path, topic, fixed='odom'):
+    """Return the end points and laser positions of a bag, placed with tf2 here."""
+    import tf2_py
+    core = tf2_py.BufferCore(rospy.Duration(10 ** 6))
+    scans = []
+    with rosbag.Bag(bag_path) as bag:
+        for name, message, _ in bag.read_messages(topics=['/tf', '/tf_static', topic]):
+            if name == topic:
+                scans.append(message)
+                continue
+            for transform in message.transforms:
+                transform.header.frame_id = transform.header.frame_id.lstrip('/')
+                transform.child_frame_id = transform.child_frame_id.lstrip('/')
+                core.set_transform(transform, 'test')
+    points, path = [], []
+    for scan in scans:
+        try:
+            t = core.lookup_transform_core(fixed, scan.header.frame_id.lstrip('/'),
+                                           scan.header.stamp).transform
+        except tf2_py.TransformException:
+            continue
+        yaw = 2 * math.atan2(t.rotation.z, t.rotation.w)
+        ranges = np.array(scan.ranges)
+        angles = scan.angle_min + np.arange(ranges.size) * scan.angle_increment
+        valid = (np.isfinite(ranges) & (ranges > 0) & (ranges >= scan.range_min)
+                 & (ranges < scan.range_max))
+        points.append(np.column_stack([
+            t.translation.x + ranges[valid] * np.cos(angles[valid] + yaw),
+            t.translation.y + ranges[valid] * np.sin(angles[valid] + yaw)]))
+        path.append((t.translation.x, t.translation.y))
+    return np.vstack(points), np.array(path)
+
+
+def check_stage_bag(bag_path, world_path, tmp_path):
+    prefix = str(tmp_path / 'stage')
+    assert run(bag_path, '-o', prefix) == 0
+    values, info = read_map(prefix)
+    walls, slack = stage_truth(world_path, bag_path)
+    end_points, path = bag_truth(bag_path, '/base_scan')
+    quality = grid_quality.evaluate(values, info, walls, end_points, path, sample_slack=slack)
+    print(bag_path, quality)
+    assert quality.on_walls >= 0.95
+    assert quality.walls_found >= 0.90
+    assert quality.path_free == 1.0
+
+
+def test_the_committed_stage_recording_maps_onto_its_world(tmp_path, capsys):
+    bags = sorted(f for f in os.listdir(os.path.join(REPO, 'bags'))
+                  if f.startswith('stage_exploration_') and f.endswith('.bag'))
+    assert bags, 'no bags/stage_exploration_*.bag'
+    check_stage_bag(os.path.join(REPO, 'bags', bags[-1]),
+                    os.path.join(REPO, 'worlds', 'simple_rps.world'), tmp_path)
+
+
+# --------------------------------------------------------------------------- real data
+
+def real(*parts):
+    path = os.path.join(REAL, *parts)
+    if not os.path.exists(path):
+        pytest.skip('%s is not here (the real recordings are optional)' % path)
+    return path
+
+
+def test_the_real_stageros_recording_maps_onto_willow(tmp_path, capsys):
+    check_stage_bag(real('stage_reference', 'willow_scripted.bag'),
+                    real('stage_world', 'willow-erratic.world'), tmp_path)
+
+
+def test_the_real_turtle_bag_is_refused_cleanly(tmp_path, capsys):
+    assert run(real('turtle_tf_chase_2014-03-31.bag'), '-o', tmp_path / 'turtle') == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'has no LaserScan topic' in err
+    assert os.listdir(str(tmp_path)) == []
+
+
+@pytest.mark.parametrize('name', ['intel', 'aces'])
+def test_the_real_carmen_logs_map_cleanly(tmp_path, capsys, name):
+    log = real('%s-corrected.log.gz' % name)
+    bag = str(tmp_path / ('%s.bag' % name))
+    subprocess.run([sys.executable, os.path.join(REPO, 'tools', 'carmen_to_bag.py'), log, bag],
+                   check=True, stdout=subprocess.DEVNULL, timeout=300)
+    assert run(bag, '-o', tmp_path / name) == 0
+    out = capsys.readouterr().out
+    match = re.search(r'(\d+) read, (\d+) used, 0 skipped', out)
+    assert match and match.group(1) == match.group(2), out
+    values, info = read_map(str(tmp_path / name))
+    occupied = np.count_nonzero(values == 100)
+    free = np.count_nonzero(values == 0)
+    assert occupied > 5000 and free > 5 * occupied
+    # The corrected poses are consistent: the laser's path runs through free space.
+    _, path = bag_truth(bag, '/scan_front', fixed='map')
+    row = np.floor((path[:, 1] - info.y0) / info.resolution).astype(int)
+    col = np.floor((path[:, 0] - info.x0) / info.resolution).astype(int)
+    assert np.mean(values[row, col] == 0) >= 0.99
