@@ -114,14 +114,15 @@ def test_beams_without_a_reading_say_nothing():
     angles = np.linspace(-1.0, 1.0, 201)
     ranges = np.full(201, 2.0)
     ranges[100:150] = np.nan   # a wide gap: not crossed
-    ranges[20:60] = 0.0
+    ranges[20:50] = -1.0
     ranges[60:70] = -np.inf
     ranges[170:190] = 0.05     # below range_min
-    grid = OccupancyGridMap(RES)
+    ranges[50:60] = 0.0        # no return, as the FER bag writes it: crossed to clear_range
+    grid = OccupancyGridMap(RES, clear_range=3.0)
     grid.add_scan(ranges, -1.0, 0.01, 0.1, 30.0, pose_of(0, 0, 0))
     hits, misses = grid.counts()
     info = grid.info()
-    reach = np.where(ranges == 2.0, 2.0 - RES, 0.0)
+    reach = np.select([ranges == 2.0, ranges == 0.0], [2.0 - RES, 3.0], 0.0)
     expected = reference_misses(info, (0, 0), 0.0, angles, reach)
     assert np.count_nonzero(misses != expected) <= 5 + 0.002 * expected.sum()
     assert hits.sum() == np.count_nonzero(ranges == 2.0)

@@ -6,9 +6,10 @@ Each scan, placed at its laser's pose in the fixed frame, gives evidence per cel
   gets one *hit*;
 - the cells between the laser and the end points get one *miss* each: the region the
   beams crossed, up to one cell short of each end point (so a scan never clears the
-  wall it hit). A beam without a return (``range_max`` or more, or +inf) crosses free
-  space up to ``clear_range`` and marks nothing; a beam with no valid reading (NaN,
-  -inf, 0, below ``range_min``) says nothing at all.
+  wall it hit). A beam without a return crosses free space up to ``clear_range`` and
+  marks nothing: ``range_max`` or more (Stage), +inf (REP 117), or exactly 0 (the
+  assignment's "no return beam" of the FER bag, and what carmen_to_bag writes). A beam
+  with no usable reading (NaN, -inf, negative, below ``range_min``) says nothing at all.
 
 A cell's log-odds is ``hits * logit(HIT_PROBABILITY) + misses * logit(MISS_PROBABILITY)``,
 clamped to ``[LOG_ODDS_MIN, LOG_ODDS_MAX]`` when read; a cell no scan reached is unknown.
@@ -236,7 +237,7 @@ class OccupancyGridMap:
         range_max = geometry.range_max
         hit = valid_beams(ranges, geometry.range_min, range_max)
         with np.errstate(invalid='ignore'):
-            no_return = np.isposinf(ranges)
+            no_return = np.isposinf(ranges) | (ranges == 0.0)
             if math.isfinite(range_max) and range_max > 0.0:
                 no_return |= (ranges >= range_max) & np.isfinite(ranges)
         clear_to = self.clear_range
