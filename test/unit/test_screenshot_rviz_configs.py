@@ -35,7 +35,10 @@ def test_fixed_frame_view_and_displays(name):
     manager = config['Visualization Manager']
     assert manager['Global Options']['Fixed Frame'] == fixed
     assert manager['Views']['Current']['Class'] == 'rviz/TopDownOrtho'
-    assert all(d['Enabled'] for d in manager['Displays'])
+    # Every display is on but the occupancy grid (beyond the assignment, off by default).
+    assert all(d['Enabled'] for d in manager['Displays'] if d['Class'] != 'rviz/Map')
+    (grid,) = displays(config, 'rviz/Map')
+    assert grid['Topic'] == '/map' and grid['Enabled'] is False and grid['Value'] is False
 
     (tf_display,) = displays(config, 'rviz/TF')
     shown = {f for f, v in tf_display['Frames'].items()
