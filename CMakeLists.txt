@@ -13,6 +13,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 catkin_install_python(PROGRAMS
   scripts/autopilot.py
   scripts/bag_tf_tree.py
+  scripts/bag_to_map.py
   scripts/laserscan_to_points.py
   scripts/laserscan_to_points_task3.py
   scripts/process_turtle_chase.py

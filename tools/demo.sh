@@ -16,7 +16,7 @@ esac
 FER_RATE="${FER_RATE:-10}"
 STAGE_DURATION="${STAGE_DURATION:-75}"
 STAGE_SPEEDUP="${STAGE_SPEEDUP:-4}"
-total=6
+total=7
 n=0
 demo_start=$SECONDS
 
@@ -66,6 +66,10 @@ run python3 tools/screenshot.py stage "${rviz_opts[@]}" --duration "$STAGE_DURAT
   --speedup "$STAGE_SPEEDUP" --record bags/stage_exploration
 step_done
 
+step "Beyond the assignment: occupancy grids from known poses (bag_to_map.py)"
+make --no-print-directory grids
+step_done
+
 step "The tf trees and the answer sheet (scripts/bag_tf_tree.py, tools/make_answers.py)"
 make --no-print-directory tf-trees answers
 step_done
@@ -88,6 +92,10 @@ show media/map_stage.png "Task 4 h) RViz screenshot of this run, Stage"
 for f in bags/stage_exploration_*.bag; do show "$f" "Task 4 h) Stage recording of this run (/tf, /base_scan; replaces the old one)"; done
 for f in media/chase_*.png; do show "$f" "Task 1 the chase drawn (process_turtle_chase.py --plot)"; done
 for f in media/tf_tree_*.png; do show "$f" "Task 2 a) the tf tree drawn from the bag (bag_tf_tree.py)"; done
+for f in media/map_fer_grid.png media/map_stage_grid.png media/map_intel.png \
+    media/map_aces.png; do
+  show "$f" "occupancy grid with the trajectory (bag_to_map.py; PGM + YAML in data/grids/)"
+done
 show media/answers.md "the written answers"
 show "$pkg.zip" "the submission (make check-submission checks it)"
 echo "    RViz configurations: rviz/lab3.rviz, rviz/lab3_stage.rviz;" \
