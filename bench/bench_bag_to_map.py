@@ -15,6 +15,7 @@ machine disturbs less than wall time); the exit status is 1 when it is missed.
 """
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -37,13 +38,14 @@ with rosbag.Bag(sys.argv[1]) as bag:
 
 def measure(command):
     """Run a command; return (wall seconds, CPU seconds) of that process alone."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL)
-    _, status, usage = os.wait4(process.pid, 0)
+    result = subprocess.run(command, stdout=subprocess.DEVNULL)
     elapsed = time.perf_counter() - start
-    if not os.WIFEXITED(status) or os.WEXITSTATUS(status) != 0:
-        raise SystemExit('failed (status %d): %s' % (status, ' '.join(command)))
-    return elapsed, usage.ru_utime + usage.ru_stime
+    if result.returncode != 0:
+        raise SystemExit('failed (status %d): %s' % (result.returncode, ' '.join(command)))
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return elapsed, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def scan_topic(bag_path):

@@ -19,7 +19,6 @@ import os
 import shutil
 import sys
 import tempfile
-import threading
 import unittest
 
 import numpy as np
@@ -43,24 +42,6 @@ CLOCK_HZ = 1000.0
 WAYPOINTS = ((3.0, 11.5), (20.0, 11.5), (23.0, 13.5), (23.0, 20.0))
 
 
-class GridCollector:
-    """Every OccupancyGrid received on ``map``, in arrival order."""
-
-    def __init__(self):
-        self._lock = threading.Lock()
-        self._grids = []
-        self.subscriber = rospy.Subscriber('/map', OccupancyGrid, self._callback,
-                                           queue_size=None, buff_size=1 << 26)
-
-    def _callback(self, grid):
-        with self._lock:
-            self._grids.append(grid)
-
-    def grids(self):
-        with self._lock:
-            return list(self._grids)
-
-
 def values_of(grid):
     values = np.array(grid.data, dtype=np.int8).reshape(grid.info.height, grid.info.width)
     info = GridInfo(grid.info.resolution, grid.info.origin.position.x,
@@ -80,7 +61,7 @@ class TestLiveGrid(unittest.TestCase):
         cls.data = mission.simulate(cls.plan, cls.trajectory, seed=11)
         with rosbag.Bag(cls.bag_path, 'w') as bag:
             mission.write_bag(bag, cls.data)
-        cls.collector = GridCollector()
+        cls.collector = lt.MarkerCollector('/map', OccupancyGrid)
         cls.node = lt.NodeUnderTest(
             'laserscan_to_points.py', 'grid_under_test',
             ['scan:=/scan_front', '_accumulate_points:=true',
@@ -100,7 +81,7 @@ class TestLiveGrid(unittest.TestCase):
         cls.runs = []
         cls.processed = []
         for run in range(2):
-            before = len(cls.collector.grids())
+            before = len(cls.collector.markers())
             markers_before = len(cls.markers.stamps())
             lt.play(cls.bag_path, '--rate=%g' % RATE, '--hz=%g' % CLOCK_HZ, timeout=240)
             # The scans the node processed are those it published a points marker for.
@@ -114,16 +95,16 @@ class TestLiveGrid(unittest.TestCase):
             last_due = cls.due_stamps(run)[-1]
             try:
                 lt.wait_for(lambda: any(grid.header.stamp == last_due
-                                        for grid in cls.collector.grids()[before:]),
+                                        for grid in cls.collector.markers()[before:]),
                             60, 'the grid of the last due scan')
             except AssertionError as err:
-                got = [grid.header.stamp.to_nsec() for grid in cls.collector.grids()[before:]]
+                got = [grid.header.stamp.to_nsec() for grid in cls.collector.markers()[before:]]
                 raise AssertionError('%s %d: got %d grids, last %s; %d due, last %s; node: %s'
                                      % (err, len(cls.runs), len(got), got[-3:],
                                         len(cls.due_stamps(run)),
                                         [d.to_nsec() for d in cls.due_stamps(run)[-3:]],
                                         cls.node.stderr_text()[-2000:])) from None
-            cls.runs.append(cls.collector.grids()[before:])
+            cls.runs.append(cls.collector.markers()[before:])
 
     @classmethod
     def expected_processed(cls, first):

@@ -235,14 +235,14 @@ def play(bag_path, *options, timeout=120.0):
 
 
 class MarkerCollector:
-    """Every Marker received on a topic, kept in arrival order."""
+    """Every Marker (or ``message_class``) received on a topic, kept in arrival order."""
 
-    def __init__(self, topic):
+    def __init__(self, topic, message_class=Marker):
         """Subscribe to ``topic`` with an unbounded queue."""
         self._lock = threading.Lock()
         self._markers = []
-        self.subscriber = rospy.Subscriber(topic, Marker, self._callback, queue_size=None,
-                                           buff_size=1 << 24)
+        self.subscriber = rospy.Subscriber(topic, message_class, self._callback,
+                                           queue_size=None, buff_size=1 << 26)
 
     def _callback(self, marker):
         with self._lock:
