@@ -314,7 +314,7 @@ def test_an_unwritable_output_leaves_nothing(fer_mission, tmp_path, capsys):
     assert 'a directory of that name is in the way' in capsys.readouterr().err
     assert sorted(os.listdir(str(tmp_path))) == ['m.png']
     assert run(fer_mission[0], '-o', tmp_path / 'nodir' / 'm') == 1
-    assert 'output directory does not exist' in capsys.readouterr().err
+    assert 'does not exist' in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------------ Stage worlds

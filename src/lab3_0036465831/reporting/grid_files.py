@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
 from typing import Dict, Sequence
 
 import numpy as np
 
 from lab3_0036465831.core.occupancy_grid import GridInfo, classify
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.reporting.output_file import atomic_output
 
 PGM_FREE = 254
 PGM_OCCUPIED = 0
@@ -121,29 +121,18 @@ def write_map_files(prefix: str, values: np.ndarray, info: GridInfo,
         '.yaml': yaml_text(os.path.basename(paths['.pgm']), info).encode('ascii'),
         '.png': _png_bytes(picture(values, info, trajectory)),
     }
-    directory = os.path.dirname(os.path.abspath(paths['.pgm']))
-    if not os.path.isdir(directory):
-        raise Lab3Error('output directory does not exist: %s' % directory)
-    for path in paths.values():
-        if os.path.isdir(path):
-            raise Lab3Error('cannot write %s: a directory of that name is in the way' % path)
-    temporary: Dict[str, str] = {}
-    try:
-        for extension, path in paths.items():
-            fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % os.path.basename(path),
-                                            suffix='.tmp', dir=directory)
-            temporary[extension] = tmp_path
-            with os.fdopen(fd, 'wb') as stream:
-                stream.write(contents[extension])
-            os.chmod(tmp_path, 0o644)
-        for extension, path in paths.items():
-            os.replace(temporary.pop(extension), path)
-    except OSError as err:
-        raise Lab3Error('cannot write %s: %s' % (prefix, err.strerror or err)) from err
-    finally:
-        for tmp_path in temporary.values():
-            with contextlib.suppress(OSError):
-                os.remove(tmp_path)
+    # Every file is written under its temporary name first; the renames come only once
+    # all three are complete.
+    with contextlib.ExitStack() as stack:
+        temporary = {extension: stack.enter_context(atomic_output(path))
+                     for extension, path in paths.items()}
+        for extension, tmp_path in temporary.items():
+            try:
+                with open(tmp_path, 'wb') as stream:
+                    stream.write(contents[extension])
+            except OSError as err:
+                raise Lab3Error('cannot write %s: %s'
+                                % (paths[extension], err.strerror or err)) from err
     return paths
 
 
