@@ -317,6 +317,29 @@ def test_an_unwritable_output_leaves_nothing(fer_mission, tmp_path, capsys):
     assert 'does not exist' in capsys.readouterr().err
 
 
+def test_the_whole_fer_bag_maps_onto_its_floor_plan(tmp_path, capsys):
+    bag = os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag')
+    if not os.path.exists(bag):
+        pytest.skip('%s is missing: run `make data` first' % bag)
+    prefix = str(tmp_path / 'fer')
+    assert run(bag, '-o', prefix) == 0
+    assert 'skipped: 1 after the last tf' in capsys.readouterr().out
+    values, info = read_map(prefix)
+    plan = floorplan.load_floorplan(bag)
+    end_points, path = bag_truth(bag, '/scan_front', fixed='map')
+    quality = grid_quality.evaluate(values, info,
+                                    grid_quality.segment_samples(plan.select(), 0.01),
+                                    end_points, path, sample_slack=0.005)
+    print(quality)
+    # The same measure from the floor plan's own distances, for the occupied cells.
+    centres = cell_centres(info, values == 100)
+    near = plan.distance_to_walls(centres) <= info.resolution + 0.1
+    assert quality.on_walls == pytest.approx(float(np.mean(near)), abs=0.002)
+    assert quality.on_walls >= 0.95
+    assert quality.walls_found >= 0.90
+    assert quality.path_free == 1.0
+
+
 # ------------------------------------------------------------------------ Stage worlds
 
 def stage_truth(world_path, bag_path):
@@ -360,7 +383,10 @@ def bag_truth(bag_path, topic, fixed='odom'):
             for transform in message.transforms:
                 transform.header.frame_id = transform.header.frame_id.lstrip('/')
                 transform.child_frame_id = transform.child_frame_id.lstrip('/')
-                core.set_transform(transform, 'test')
+                if name == '/tf_static':
+                    core.set_transform_static(transform, 'test')
+                else:
+                    core.set_transform(transform, 'test')
     points, path = [], []
     for scan in scans:
         try:
