@@ -13,6 +13,7 @@ the root of the laser's tf tree as the fixed frame, 0.05 m cells, every scan.
 """
 import argparse
 import math
+import os
 import sys
 
 from lab3_0036465831.core.occupancy_grid import DEFAULT_CLEAR_RANGE
@@ -85,8 +86,12 @@ def main(argv=None) -> int:
         print('%s: error: out of memory (try a coarser --resolution)' % PROG, file=sys.stderr)
         return 1
     progress.close()
-    for line in grid_files.summary_lines(result, list(paths.values())):
-        print(line)
+    try:
+        for line in grid_files.summary_lines(result, list(paths.values())):
+            print(line, flush=True)
+    except BrokenPipeError:
+        # The reader of the summary went away (e.g. `| head -1`); the files are written.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 
