@@ -18,18 +18,20 @@ the map is the same cell for cell whether it is built scan by scan (the live nod
 batches (bag_to_map.py).
 
 How the misses are counted, and why no drawing library is needed. The region a scan
-crossed is a polygon: the laser, then each beam's (shortened) end point, and between two
-neighbouring beams a step at the nearer of their ranges (so the wedge between a near and
-a far beam is cleared only up to the near one, never past a corner). Filling it cell by
-cell costs its area, tens of thousands of cells per scan, over every scan of a bag.
-Instead each polygon edge adds +-1 at the cells where it crosses a row of cell centres
-(its winding number contribution, left to right), into one difference grid shared by all
-scans; one cumulative sum along the rows at the end turns it into the miss count of every
-cell. The cost is the polygons' perimeter in rows (a few thousand per scan), all of it
-done by numpy (``np.repeat``, ``np.bincount``) over batches of scans, with no per-beam or
-per-cell Python. OpenCV's or scikit-image's polygon fill (the C alternatives) would still
-touch every cell of every polygon and would need a Python call per scan plus an image-sized
-add, so they are slower here, and they would add a dependency; numpy is enough.
+crossed is a polygon: the laser, each beam's reach in turn (one cell short of its end
+point; ``clear_range`` for a beam without a return; the laser for one without a reading,
+unless it lies in a gap of at most MAX_BRIDGED_GAP, which is bridged at the nearer of its
+neighbours), and the laser again. Filling it cell by cell costs its area: on the FER
+stand-in bag about 67,000 cells per scan, over 10,000 scans. Instead each polygon edge adds
++-1 at the cells where it crosses a row of cell centres (its winding number contribution,
+left to right), into one difference grid shared by all scans; one cumulative sum along the
+rows at the end turns it into the miss count of every cell. That costs the polygon's
+perimeter in rows, about 2,200 crossings per FER scan plus its 1,083 vertices, all done by
+numpy (``np.repeat``, ``np.bincount``) over chunks of scans, with no per-beam or per-cell
+Python. OpenCV's ``fillPoly`` or scikit-image's ``draw.polygon`` (the C alternatives in
+Debian) overwrite instead of add, so each scan would need its own canvas, filled and then
+added over its whole bounding box (about 250,000 cells per FER scan): more work than the
+crossings, and a large dependency (python3-opencv brings about 150 Debian packages).
 """
 from __future__ import annotations
 
