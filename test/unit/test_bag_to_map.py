@@ -371,7 +371,14 @@ def stage_truth(world_path, bag_path):
 
 
 def bag_truth(bag_path, topic, fixed='odom'):
-    """Return the end points and laser positions of a bag, placed with tf2 here."""
+    """Return the end points and laser positions of a bag, placed with tf2 here.
+
+    (rosbag hands back its own classes of the bag's definitions; tf2 warns that they are
+    not geometry_msgs', and reads their values all the same.)
+    """
+    import warnings
+    warnings.filterwarnings('ignore', 'translation should be of type', UserWarning)
+    warnings.filterwarnings('ignore', 'rotation should be of type', UserWarning)
     import tf2_py
     core = tf2_py.BufferCore(rospy.Duration(10 ** 6))
     scans = []
