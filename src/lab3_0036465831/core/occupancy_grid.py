@@ -219,19 +219,23 @@ class OccupancyGridMap:
                 return
             ranges, linear, origin = ranges[accepted], linear[accepted], origin[accepted]
             hit, polygon_x, polygon_y = hit[accepted], polygon_x[accepted], polygon_y[accepted]
+            low_col, high_col = low_col[accepted], high_col[accepted]
+            low_row, high_row = low_row[accepted], high_row[accepted]
         self._grow()
+        # The window of the grid the chunk lies in, in grid cells.
+        window = (int(low_col.min()) - self._col0, int(low_row.min()) - self._row0,
+                  int(high_col.max()) - self._col0, int(high_row.max()) - self._row0)
         # Beams in increasing angle go round anticlockwise, unless the scan runs the other
         # way or the mount mirrors it.
         determinant = linear[:, 0] * linear[:, 3] - linear[:, 1] * linear[:, 2]
-        orientation = np.where((determinant > 0.0) == (geometry.angle_increment > 0.0),
-                               1.0, -1.0)
-        self._count_misses(polygon_x, polygon_y, orientation)
-        scan_of_hit, beam_of_hit = np.nonzero(hit)
-        local_x = ranges[hit] * cos[beam_of_hit]
-        local_y = ranges[hit] * sin[beam_of_hit]
-        linear, origin = linear[scan_of_hit], origin[scan_of_hit]
-        self._count_hits(linear[:, 0] * local_x + linear[:, 1] * local_y + origin[:, 0],
-                         linear[:, 2] * local_x + linear[:, 3] * local_y + origin[:, 1])
+        anticlockwise = (determinant > 0.0) == (geometry.angle_increment > 0.0)
+        self._count_misses(polygon_x, polygon_y, anticlockwise, window)
+        # The end points of the hits, through the same maps.
+        local_x = ranges * cos
+        local_y = ranges * sin
+        hit_x = (linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1])[hit]
+        hit_y = (linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2])[hit]
+        self._count_hits(hit_x, hit_y, window)
 
     def _reach(self, ranges: np.ndarray, geometry: _Geometry
                ) -> Tuple[np.ndarray, np.ndarray]:
@@ -298,14 +302,19 @@ class OccupancyGridMap:
         self._bounds = (new_col0, new_row0, new_col0 + new_cols, new_row0 + new_rows)
 
     def _count_misses(self, polygon_x: np.ndarray, polygon_y: np.ndarray,
-                      orientation: np.ndarray) -> None:
+                      anticlockwise: np.ndarray, window: Tuple[int, int, int, int]) -> None:
         """Add the row crossings of every polygon edge to the difference grid.
 
         Args:
             polygon_x, polygon_y: (S, V) closed polygons, one a row, in lattice units (the
                 last vertex equals the first).
-            orientation: (S,) +1 for an anticlockwise polygon, -1 for a clockwise one.
+            anticlockwise: (S,) whether each polygon goes round anticlockwise.
+            window: (low col, low row, high col, high row) of the grid cells holding them.
         """
+        low_col, low_row, high_col, high_row = window
+        # One column more than the window: crossings right of every cell centre in it.
+        width = high_col - low_col + 1
+        height = high_row - low_row
         vertices = polygon_x.shape[1]
         # An edge crosses the centre line of row k (y = k + 0.5) when k lies in
         # [ceil(min(y0, y1) - 0.5), ceil(max(y0, y1) - 0.5)): half-open, so a vertex shared
@@ -314,50 +323,42 @@ class OccupancyGridMap:
         row_step = np.diff(row_of, axis=1).ravel()
         edge = np.flatnonzero(row_step)
         row_step = row_step[edge]
-        start = edge + edge // (vertices - 1)      # the edge's first vertex
+        polygon = edge // (vertices - 1)
+        start = edge + polygon                     # the edge's first vertex
         x0 = polygon_x.ravel()[start]
         y0 = polygon_y.ravel()[start]
-        x1 = polygon_x.ravel()[start + 1]
-        y1 = polygon_y.ravel()[start + 1]
+        slope = (polygon_x.ravel()[start + 1] - x0) / (polygon_y.ravel()[start + 1] - y0)
         first_row = row_of.ravel()[start] + np.minimum(row_step, 0.0)
-        crossings = np.abs(row_step).astype(np.int64)
+        # The first cell whose centre lies right of a crossing at x is floor(x + 0.5), and
+        # row r, column c of the window is cell r * width + c: along an edge, crossing k
+        # (row first_row + k) is floor(base + k * (width + slope)), one expression.
+        base = ((first_row - (self._row0 + low_row)) * width
+                + x0 + (first_row + 0.5 - y0) * slope + (0.5 - self._col0 - low_col))
+        stride = width + slope
         # Seen from the cells to its right, a downward edge of an anticlockwise polygon
         # enters it (+1) and an upward one leaves it (-1).
-        weight = orientation[edge // (vertices - 1)]
-        weight = np.where(row_step < 0.0, weight, -weight)
-        slope = (x1 - x0) / (y1 - y0)
-        # Where the edge meets its first row's centre line, plus half a cell: the first
-        # cell whose centre lies right of a crossing is floor(crossing + 0.5).
-        start_x = x0 + (first_row + 0.5 - y0) * slope + 0.5
-        # The window of the grid the polygons lie in, in grid cells.
-        low_col = int(math.floor(polygon_x.min())) - self._col0
-        low_row = int(math.floor(polygon_y.min())) - self._row0
-        width = int(math.floor(polygon_x.max())) + 2 - self._col0 - low_col
-        height = int(math.floor(polygon_y.max())) + 1 - self._row0 - low_row
-        start_x -= self._col0 + low_col
-        start_flat = (first_row.astype(np.int64) - (self._row0 + low_row)) * width
-        crossing_edge = np.repeat(np.arange(edge.size), crossings)
-        step = np.arange(crossing_edge.size) - np.repeat(np.cumsum(crossings) - crossings,
-                                                         crossings)
-        col = np.floor(start_x[crossing_edge] + step * slope[crossing_edge]).astype(np.int64)
-        # A crossing lies between its edge's ends, inside the window; rounding aside.
-        np.clip(col, 0, width - 1, out=col)
-        flat = start_flat[crossing_edge] + step * width + col
-        counts = np.bincount(flat, weights=weight[crossing_edge], minlength=height * width)
+        entering = (row_step < 0.0) == anticlockwise[polygon]
+        counts = np.zeros(height * width, dtype=np.int64)
+        for sign, edges in ((1, entering), (-1, ~entering)):
+            crossings = np.abs(row_step[edges]).astype(np.int64)
+            step = np.arange(int(crossings.sum()), dtype=np.float64) - np.repeat(
+                np.cumsum(crossings) - crossings, crossings)
+            flat = np.floor(np.repeat(base[edges], crossings)
+                            + step * np.repeat(stride[edges], crossings)).astype(np.int64)
+            counts += sign * np.bincount(flat, minlength=height * width)
         self._miss_steps[low_row:low_row + height, low_col:low_col + width] += \
-            np.rint(counts).astype(np.int32).reshape(height, width)
+            counts.astype(np.int32).reshape(height, width)
 
-    def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray) -> None:
+    def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray,
+                    window: Tuple[int, int, int, int]) -> None:
         """Add one hit to the cell of each end point (lattice units)."""
         if hit_x.size == 0:
             return
-        col = np.floor(hit_x).astype(np.int64) - self._col0
-        row = np.floor(hit_y).astype(np.int64) - self._row0
-        low_col, low_row = int(col.min()), int(row.min())
-        width = int(col.max()) + 1 - low_col
-        height = int(row.max()) + 1 - low_row
-        counts = np.bincount((row - low_row) * width + (col - low_col),
-                             minlength=height * width)
+        low_col, low_row, high_col, high_row = window
+        width, height = high_col - low_col, high_row - low_row
+        col = np.floor(hit_x).astype(np.int64) - (self._col0 + low_col)
+        row = np.floor(hit_y).astype(np.int64) - (self._row0 + low_row)
+        counts = np.bincount(row * width + col, minlength=height * width)
         self._hits[low_row:low_row + height, low_col:low_col + width] += \
             counts.astype(np.int32).reshape(height, width)
 
