@@ -160,7 +160,8 @@ class OccupancyGridMap:
             is not finite. True otherwise.
         """
         ranges = np.array(ranges, dtype=np.float64).ravel()
-        if (ranges.size == 0 or not all(math.isfinite(value) for value in pose)
+        # A sum is finite only when every term is (NaN and inf carry through it).
+        if (ranges.size == 0 or not math.isfinite(sum(pose))
                 or not math.isfinite(angle_min) or not math.isfinite(angle_increment)
                 or angle_increment == 0.0):
             return False

@@ -131,9 +131,10 @@ class BagTf:
         parent = normalize_frame_id(transform.header.frame_id)
         child = normalize_frame_id(transform.child_frame_id)
         values = pose_from_transform(transform.transform)
-        norm = math.sqrt(sum(value * value for value in values[3:]))
-        if (not parent or not child or parent == child
-                or not all(math.isfinite(value) for value in values)
+        _, _, _, qx, qy, qz, qw = values
+        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        # A sum is finite only when every term is (NaN and inf carry through it).
+        if (not parent or not child or parent == child or not math.isfinite(sum(values))
                 or abs(norm - 1.0) > 0.01):
             self.dropped += 1
             return
