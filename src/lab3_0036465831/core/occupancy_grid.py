@@ -339,14 +339,13 @@ class OccupancyGridMap:
         # Seen from the cells to its right, a downward edge of an anticlockwise polygon
         # enters it (+1) and an upward one leaves it (-1).
         entering = (row_step < 0.0) == anticlockwise[polygon]
-        counts = np.zeros(height * width, dtype=np.int64)
-        for sign, edges in ((1, entering), (-1, ~entering)):
-            crossings = np.abs(row_step[edges]).astype(np.int64)
-            step = np.arange(int(crossings.sum()), dtype=np.float64) - np.repeat(
-                np.cumsum(crossings) - crossings, crossings)
-            flat = np.floor(np.repeat(base[edges], crossings)
-                            + step * np.repeat(stride[edges], crossings)).astype(np.int64)
-            counts += sign * np.bincount(flat, minlength=height * width)
+        crossings = np.abs(row_step).astype(np.int64)
+        step = np.arange(int(crossings.sum()), dtype=np.float64) - np.repeat(
+            np.cumsum(crossings) - crossings, crossings)
+        flat = np.floor(np.repeat(base, crossings)
+                        + step * np.repeat(stride, crossings)).astype(np.int64)
+        weight = np.repeat(np.where(entering, 1.0, -1.0), crossings)
+        counts = np.bincount(flat, weights=weight, minlength=height * width)
         self._miss_steps[low_row:low_row + height, low_col:low_col + width] += \
             counts.astype(np.int32).reshape(height, width)
 
