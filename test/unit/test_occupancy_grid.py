@@ -72,7 +72,7 @@ def room_ranges(origin, yaw, angles, half=1.9731):
 
 
 @pytest.mark.parametrize('origin, yaw', [((0.03, -0.02), 0.3), ((0.51, 0.77), -2.4),
-                                         ((-1.2, 0.4), math.pi)])
+                                         ((-1.2137, 0.4121), math.pi)])
 def test_misses_and_hits_match_the_cell_by_cell_reference(origin, yaw):
     angles = og.np.linspace(-3 * math.pi / 4, 3 * math.pi / 4, 271)
     ranges = room_ranges(origin, yaw, angles)
