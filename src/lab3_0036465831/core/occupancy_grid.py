@@ -342,12 +342,15 @@ class OccupancyGridMap:
         crossings = np.abs(row_step).astype(np.int64)
         step = np.arange(int(crossings.sum()), dtype=np.float64) - np.repeat(
             np.cumsum(crossings) - crossings, crossings)
-        flat = np.floor(np.repeat(base, crossings)
-                        + step * np.repeat(stride, crossings)).astype(np.int64)
+        # Every value is positive (inside the window), so truncating is the floor.
+        flat = (np.repeat(base, crossings)
+                + step * np.repeat(stride, crossings)).astype(np.int64)
         weight = np.repeat(np.where(entering, 1.0, -1.0), crossings)
         counts = np.bincount(flat, weights=weight, minlength=height * width)
-        self._miss_steps[low_row:low_row + height, low_col:low_col + width] += \
-            counts.astype(np.int32).reshape(height, width)
+        window_steps = self._miss_steps[low_row:low_row + height, low_col:low_col + width]
+        # Whole numbers: added as they are, without an int32 copy of the window first.
+        np.add(window_steps, counts.reshape(height, width), out=window_steps,
+               casting='unsafe')
 
     def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray,
                     window: Tuple[int, int, int, int]) -> None:
@@ -359,8 +362,8 @@ class OccupancyGridMap:
         col = np.floor(hit_x).astype(np.int64) - (self._col0 + low_col)
         row = np.floor(hit_y).astype(np.int64) - (self._row0 + low_row)
         counts = np.bincount(row * width + col, minlength=height * width)
-        self._hits[low_row:low_row + height, low_col:low_col + width] += \
-            counts.astype(np.int32).reshape(height, width)
+        window_hits = self._hits[low_row:low_row + height, low_col:low_col + width]
+        np.add(window_hits, counts.reshape(height, width), out=window_hits, casting='unsafe')
 
     # -- reading the map -----------------------------------------------------------------
 
