@@ -133,8 +133,10 @@ class OccupancyGridMap:
         self._hits = np.zeros((0, 0), dtype=np.int32)
         # Difference grid of the misses along each row; one column more than the grid.
         self._miss_steps = np.zeros((0, 1), dtype=np.int32)
-        # Lattice bounds (low col, low row, high col, high row) the grid must cover.
+        # Lattice bounds (low col, low row, high col, high row) the grid must cover, and
+        # those of the scans alone (the grid has room to spare around them).
         self._bounds = None
+        self._extent = None
         self._pending = {}
         self._pending_beams = 0
         self.scans = 0
@@ -261,6 +263,7 @@ class OccupancyGridMap:
 
     def _reserve(self, low_col: int, low_row: int, high_col: int, high_row: int) -> bool:
         """Widen the bounds the grid must cover to a box, unless that makes it too large."""
+        box = (low_col, low_row, high_col, high_row)
         if self._bounds is not None:
             low_col = min(low_col, self._bounds[0])
             low_row = min(low_row, self._bounds[1])
@@ -269,6 +272,9 @@ class OccupancyGridMap:
         if (high_col - low_col) * (high_row - low_row) > self.max_cells:
             return False
         self._bounds = (low_col, low_row, high_col, high_row)
+        extent = self._extent or box
+        self._extent = (min(extent[0], box[0]), min(extent[1], box[1]),
+                        max(extent[2], box[2]), max(extent[3], box[3]))
         return True
 
     def _grow(self) -> None:
@@ -367,19 +373,31 @@ class OccupancyGridMap:
 
     # -- reading the map -----------------------------------------------------------------
 
+    def _window(self) -> Tuple[int, int, int, int]:
+        """Return the grid cells the scans lie in: (low row, high row, low col, high col)."""
+        if self._extent is None:
+            return 0, 0, 0, 0
+        low_col, low_row, high_col, high_row = self._extent
+        return (low_row - self._row0, high_row - self._row0,
+                low_col - self._col0, high_col - self._col0)
+
     def info(self) -> GridInfo:
-        """Return the grid's placement and size (after counting what is pending)."""
+        """Return where the map lies: the cells the scans reach (after counting them)."""
         self.flush()
-        rows, cols = self._hits.shape
-        return GridInfo(self.resolution, self._col0 * self.resolution,
-                        self._row0 * self.resolution, rows, cols)
+        low_row, high_row, low_col, high_col = self._window()
+        return GridInfo(self.resolution, (self._col0 + low_col) * self.resolution,
+                        (self._row0 + low_row) * self.resolution, high_row - low_row,
+                        high_col - low_col)
 
     def counts(self) -> Tuple[np.ndarray, np.ndarray]:
-        """Return (hits, misses) per cell, (rows, cols) int32 arrays (copies)."""
+        """Return (hits, misses) per cell of :meth:`info`'s grid, int32 arrays (copies)."""
         self.flush()
-        rows, cols = self._hits.shape
-        misses = np.cumsum(self._miss_steps, axis=1, dtype=np.int64)[:, :cols]
-        return self._hits.copy(), misses.astype(np.int32)
+        low_row, high_row, low_col, high_col = self._window()
+        # No crossing lies left of the scans, so the running sum may start at their edge.
+        misses = np.cumsum(self._miss_steps[low_row:high_row, low_col:high_col], axis=1,
+                           dtype=np.int64)
+        return (self._hits[low_row:high_row, low_col:high_col].copy(),
+                misses.astype(np.int32))
 
     def log_odds(self) -> Tuple[np.ndarray, np.ndarray]:
         """Return (clamped log-odds, known mask) per cell."""
