@@ -175,13 +175,48 @@ class BagTf:
         return pose_from_transform(transform.transform)
 
 
+class _Scan(NamedTuple):
+    """What the map needs of a sensor_msgs/LaserScan, read straight from its bytes."""
+
+    stamp: genpy.Time
+    frame_id: str
+    angle_min: float
+    angle_increment: float
+    range_min: float
+    range_max: float
+    ranges: np.ndarray
+
+
+_U32 = struct.Struct('<I')
+_SCAN_FIELDS = struct.Struct('<7f')   # angle_min, angle_max, increment, time_increment,
+#                                       scan_time, range_min, range_max
+
+
+def _decode_scan(data: bytes) -> Optional[_Scan]:
+    """Return a LaserScan's fields from its serialized bytes (None when they are damaged).
+
+    The layout is sensor_msgs/LaserScan's (md5 checked by the caller): a std_msgs/Header,
+    seven float32, then the float32 arrays ranges and intensities.
+    """
+    try:
+        _, secs, nsecs = _FRAME_ID.unpack_from(data, 0)
+        (length,) = _U32.unpack_from(data, _FRAME_ID.size)
+        position = _FRAME_ID.size + 4 + length
+        frame_id = data[_FRAME_ID.size + 4:position].decode('utf-8')
+        fields = _SCAN_FIELDS.unpack_from(data, position)
+        position += _SCAN_FIELDS.size
+        (count,) = _U32.unpack_from(data, position)
+        ranges = np.frombuffer(data, dtype='<f4', count=count, offset=position + 4)
+        return _Scan(genpy.Time(secs, nsecs), frame_id, fields[0], fields[2], fields[5],
+                     fields[6], ranges)
+    except (struct.error, ValueError, UnicodeDecodeError):
+        return None
+
+
 def _decode(message_class, raw: bagio.RawMessage):
     message = message_class()
     try:
-        if message_class is LaserScan:
-            message.deserialize_numpy(raw.data, np)
-        else:
-            message.deserialize(raw.data)
+        message.deserialize(raw.data)
     except (genpy.DeserializationError, struct.error, ValueError, TypeError, IndexError):
         return None
     return message
@@ -290,13 +325,13 @@ def map_from_bag(bag_path: str, scan_topic: Optional[str] = None,
             if (scans_read - 1) % every_n:
                 not_selected += 1
                 continue
-            scan = _decode(LaserScan, raw)
+            scan = _decode_scan(raw.data)
             if scan is None:
                 skipped['not decodable'] += 1
                 continue
-            frame = normalize_frame_id(scan.header.frame_id)
+            frame = normalize_frame_id(scan.frame_id)
             try:
-                pose = tf.pose(fixed, frame, scan.header.stamp)
+                pose = tf.pose(fixed, frame, scan.stamp)
             except tf2_py.TransformException as err:
                 skipped[_skip_reason(err, frame, fixed)] += 1
                 continue
