@@ -439,9 +439,14 @@ def _polygons(reach: np.ndarray, cos: np.ndarray, sin: np.ndarray, linear: np.nd
     local_y = np.zeros((scans, beams + 2))
     np.multiply(reach, cos, out=local_x[:, 1:-1])
     np.multiply(reach, sin, out=local_y[:, 1:-1])
-    polygon_x = linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1]
-    polygon_y = linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2]
-    return polygon_x, polygon_y
+    polygon_x = local_x * linear[:, 0:1]
+    polygon_x += local_y * linear[:, 1:2]
+    polygon_x += origin[:, 0:1]
+    local_x *= linear[:, 2:3]
+    local_y *= linear[:, 3:4]
+    local_y += local_x
+    local_y += origin[:, 1:2]
+    return polygon_x, local_y
 
 
 def _bridge_gaps(reach: np.ndarray, silent: np.ndarray, widest: int) -> None:

@@ -130,20 +130,24 @@ class BagTf:
         """Store one geometry_msgs/TransformStamped."""
         parent = normalize_frame_id(transform.header.frame_id)
         child = normalize_frame_id(transform.child_frame_id)
-        values = pose_from_transform(transform.transform)
-        _, _, _, qx, qy, qz, qw = values
-        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-        # A sum is finite only when every term is (NaN and inf carry through it).
-        if (not parent or not child or parent == child or not math.isfinite(sum(values))
-                or abs(norm - 1.0) > 0.01):
+        translation, rotation = transform.transform.translation, transform.transform.rotation
+        qx, qy, qz, qw = rotation.x, rotation.y, rotation.z, rotation.w
+        norm = qx * qx + qy * qy + qz * qz + qw * qw
+        # A sum is finite only when every term is (NaN and inf carry through it);
+        # |q| within 1 % of 1 (tf2's own limit) is |q|^2 within about 2 %.
+        if (not parent or not child or parent == child
+                or not math.isfinite(translation.x + translation.y + translation.z + norm)
+                or abs(norm - 1.0) > 0.0201):
             self.dropped += 1
             return
         if not static:
-            stamp = transform.header.stamp.to_nsec()
-            if stamp in self._stamps[child]:
+            stamp = transform.header.stamp
+            key = (stamp.secs, stamp.nsecs)
+            stamps = self._stamps[child]
+            if key in stamps:
                 self.dropped += 1
                 return
-            self._stamps[child].add(stamp)
+            stamps.add(key)
         transform.header.frame_id = parent
         transform.child_frame_id = child
         if static:
