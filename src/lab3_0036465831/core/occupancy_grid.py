@@ -161,7 +161,12 @@ class OccupancyGridMap:
             False if the scan cannot be placed: no beams, or a beam geometry or pose that
             is not finite. True otherwise.
         """
-        ranges = np.array(ranges, dtype=np.float64).ravel()
+        # Kept as given until counted: a read-only float array as it is, anything else as
+        # a float64 copy.
+        if not (isinstance(ranges, np.ndarray) and ranges.dtype in (np.float32, np.float64)
+                and not ranges.flags.writeable):
+            ranges = np.array(ranges, dtype=np.float64)
+        ranges = ranges.ravel()
         # A sum is finite only when every term is (NaN and inf carry through it).
         if (ranges.size == 0 or not math.isfinite(sum(pose))
                 or not math.isfinite(angle_min) or not math.isfinite(angle_increment)
@@ -198,7 +203,7 @@ class OccupancyGridMap:
 
     def _count_chunk(self, geometry: _Geometry, scans: list) -> None:
         """Count a chunk of scans of one geometry into the grid."""
-        ranges = np.stack([scan[0] for scan in scans])
+        ranges = np.stack([scan[0] for scan in scans]).astype(np.float64, copy=False)
         # Per scan: the 2x2 map of the laser's plane into the fixed frame and its origin,
         # in lattice units (cells).
         scale = 1.0 / self.resolution
