@@ -14,8 +14,8 @@ import numpy as np
 # Both live in the package's one geometry module; these names are the Task's.
 from lab3_0036465831.geometry import rotate_translate, yaw_from_quaternion
 
-__all__ = ['Pose', 'is_yaw_only', 'pose_from_transform', 'poses_equal', 'rotate_translate',
-           'transform_points', 'yaw_from_quaternion']
+__all__ = ['Pose', 'is_yaw_only', 'planar_rotation', 'pose_from_transform', 'poses_equal',
+           'rotate_translate', 'transform_points', 'yaw_from_quaternion']
 
 # A pose as (tx, ty, tz, qx, qy, qz, qw), the fields of a geometry_msgs/Transform.
 Pose = Tuple[float, float, float, float, float, float, float]
