@@ -66,6 +66,8 @@ MAX_CELLS = 60_000_000
 # scans (small arrays stay in the processor's cache).
 _BATCH_BEAMS = 1 << 20
 _CHUNK_SCANS = 32
+# Hits found are added to the grid once this many wait (8 bytes each).
+_UNCOUNTED_HITS = 1 << 22
 _GROW_MARGIN_CELLS = 64
 
 
@@ -139,6 +141,10 @@ class OccupancyGridMap:
         self._extent = None
         self._pending = {}
         self._pending_beams = 0
+        # Hits found but not yet added to the grid: flat cell indices of its current shape,
+        # added by one bincount over the grid now and then (cheaper than one per chunk).
+        self._uncounted_hits = []
+        self._uncounted = 0
         self.scans = 0
         self.rejected = 0
 
@@ -191,6 +197,16 @@ class OccupancyGridMap:
         for geometry, scans in pending.items():
             for start in range(0, len(scans), _CHUNK_SCANS):
                 self._count_chunk(geometry, scans[start:start + _CHUNK_SCANS])
+        self._add_hits()
+
+    def _add_hits(self) -> None:
+        """Add the hits found so far to the grid."""
+        if self._uncounted_hits:
+            rows, cols = self._hits.shape
+            counts = np.bincount(np.concatenate(self._uncounted_hits), minlength=rows * cols)
+            np.add(self._hits, counts.reshape(rows, cols), out=self._hits, casting='unsafe')
+            self._uncounted_hits = []
+            self._uncounted = 0
 
     def _unit_vectors(self, geometry: _Geometry) -> Tuple[np.ndarray, np.ndarray]:
         key = geometry[:3]
@@ -243,7 +259,7 @@ class OccupancyGridMap:
         local_y = ranges * sin
         hit_x = (linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1])[hit]
         hit_y = (linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2])[hit]
-        self._count_hits(hit_x, hit_y, window)
+        self._count_hits(hit_x, hit_y)
 
     def _reach(self, ranges: np.ndarray, geometry: _Geometry
                ) -> Tuple[np.ndarray, np.ndarray]:
@@ -289,6 +305,8 @@ class OccupancyGridMap:
         if (low_col >= self._col0 and high_col <= self._col0 + cols
                 and low_row >= self._row0 and high_row <= self._row0 + rows):
             return
+        # The hits waiting are flat indices of the old shape.
+        self._add_hits()
         # Room to spare on every side, so a moving robot does not regrow the grid each time.
         margin_cols = max(_GROW_MARGIN_CELLS, (high_col - low_col) // 4)
         margin_rows = max(_GROW_MARGIN_CELLS, (high_row - low_row) // 4)
@@ -363,18 +381,17 @@ class OccupancyGridMap:
         np.add(window_steps, counts.reshape(height, width), out=window_steps,
                casting='unsafe')
 
-    def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray,
-                    window: Tuple[int, int, int, int]) -> None:
-        """Add one hit to the cell of each end point (lattice units)."""
+    def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray) -> None:
+        """Find the cell of each end point (lattice units) for one hit each."""
         if hit_x.size == 0:
             return
-        low_col, low_row, high_col, high_row = window
-        width, height = high_col - low_col, high_row - low_row
-        col = np.floor(hit_x).astype(np.int64) - (self._col0 + low_col)
-        row = np.floor(hit_y).astype(np.int64) - (self._row0 + low_row)
-        counts = np.bincount(row * width + col, minlength=height * width)
-        window_hits = self._hits[low_row:low_row + height, low_col:low_col + width]
-        np.add(window_hits, counts.reshape(height, width), out=window_hits, casting='unsafe')
+        cols = self._hits.shape[1]
+        col = np.floor(hit_x).astype(np.int64) - self._col0
+        row = np.floor(hit_y).astype(np.int64) - self._row0
+        self._uncounted_hits.append(row * cols + col)
+        self._uncounted += col.size
+        if self._uncounted >= _UNCOUNTED_HITS:
+            self._add_hits()
 
     # -- reading the map -----------------------------------------------------------------
 
