@@ -269,7 +269,7 @@ def garbage(path, content):
     (lambda d: str(d / 'missing.bag'), [], 'no such file'),
     (lambda d: garbage(str(d / 'empty.bag'), b''), [], 'is empty'),
     (lambda d: garbage(str(d / 'text.bag'), b'not a bag at all\n' * 100), [],
-     'not a readable bag'),
+     'is not a bag file'),
     (lambda d: no_scans_bag(str(d / 'tfonly.bag')), [], 'has no LaserScan topic'),
     (lambda d: no_tf_bag(str(d / 'notf.bag')), [], 'has no tf'),
     (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),

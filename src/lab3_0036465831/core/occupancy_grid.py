@@ -255,10 +255,12 @@ class OccupancyGridMap:
         anticlockwise = (determinant > 0.0) == (geometry.angle_increment > 0.0)
         self._count_misses(polygon_x, polygon_y, anticlockwise, window)
         # The end points of the hits, through the same maps.
-        local_x = ranges * cos
-        local_y = ranges * sin
-        hit_x = (linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1])[hit]
-        hit_y = (linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2])[hit]
+        # NaN and inf ranges are not hits; their products are dropped by the mask.
+        with np.errstate(invalid='ignore', over='ignore'):
+            local_x = ranges * cos
+            local_y = ranges * sin
+            hit_x = (linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1])[hit]
+            hit_y = (linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2])[hit]
         self._count_hits(hit_x, hit_y)
 
     def _reach(self, ranges: np.ndarray, geometry: _Geometry

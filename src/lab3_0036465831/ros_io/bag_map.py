@@ -74,7 +74,7 @@ class BagMap(NamedTuple):
 
 def scan_topics(bag) -> List[str]:
     """Return the sorted topics of a bag that carry sensor_msgs/LaserScan."""
-    return sorted({connection.topic for connection in bag._connections.values()
+    return sorted({connection.topic for connection in bag.connections
                    if connection.datatype == SCAN_TYPE})
 
 
@@ -90,7 +90,7 @@ def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
         wanted = canonical_topic(requested)
         if wanted in topics:
             return wanted
-        others = {connection.datatype for connection in bag._connections.values()
+        others = {connection.datatype for connection in bag.connections
                   if canonical_topic(connection.topic) == wanted}
         if others:
             raise Lab3Error('topic %s in %s carries %s, not %s'
