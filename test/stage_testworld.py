@@ -1,8 +1,8 @@
 """A small Stage world written by the tests themselves, with its walls as line segments.
 
 A 6 m x 4 m room (walls 0.1 m thick) with one box inside, drawn as a binary PGM at 0.05 m
-per pixel, which is also the world's resolution, so pixel edges are cell edges. The walls'
-faces that the laser can see are returned as segments, for an independent reference.
+per pixel; the world's resolution (Stage's cell) is the pixel unless asked otherwise. The
+walls' faces that the laser can see are returned as segments, for an independent reference.
 """
 import os
 
@@ -48,7 +48,7 @@ def room_image():
     return np.where(solid, 0, 255).astype(np.uint8)
 
 
-def write_test_world(directory, range_max=8.0, fov=270.0, samples=271):
+def write_test_world(directory, range_max=8.0, fov=270.0, samples=271, resolution=PIXEL):
     """Write room.pgm and room.world into ``directory``; return the world's path."""
     image = room_image()
     with open(os.path.join(directory, 'room.pgm'), 'wb') as handle:
@@ -58,7 +58,7 @@ def write_test_world(directory, range_max=8.0, fov=270.0, samples=271):
     with open(path, 'w') as handle:
         handle.write(WORLD_TEMPLATE.format(
             range_max=range_max, fov=fov, samples=samples, height=ROBOT_HEIGHT,
-            lx=LASER_POSE[0], ly=LASER_POSE[1], la=LASER_POSE[2], resolution=PIXEL,
+            lx=LASER_POSE[0], ly=LASER_POSE[1], la=LASER_POSE[2], resolution=resolution,
             width=ROOM[0], depth=ROOM[1], rx=ROBOT_POSE[0], ry=ROBOT_POSE[1],
             ra=ROBOT_POSE[2]))
     return path

@@ -6,10 +6,12 @@ import sys
 import numpy as np
 import pytest
 
-from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.standins.stage.sim import OccupancyGrid, StageSimulation
-from lab3_0036465831.standins.stage.world import Pose2D, load_world
+from lab3_0036465831.geometry import Pose2D
+from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
+from lab3_0036465831.standins.stage.grid import OccupancyGrid
+from lab3_0036465831.standins.stage.sim import StageSimulation
+from lab3_0036465831.standins.stage.world import load_world
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import stage_testworld  # noqa: E402
@@ -80,11 +82,11 @@ def test_start_inside_an_obstacle_is_an_error(tmp_path):
 def test_pure_pursuit_converges_onto_a_straight_line():
     follower = PurePursuit(np.array([[0.0, 0.0], [10.0, 0.0]]), speed=0.5, loop=False)
     pose = Pose2D(0.0, 0.6, math.radians(30.0))
-    from lab3_0036465831.standins.stage.sim import integrate_diff_drive
     for _ in range(150):
         linear, angular = follower.command(pose)
         assert abs(angular) <= 1.0 and 0.0 <= linear <= 0.5
-        pose = integrate_diff_drive(pose, linear, angular, 0.1)
+        pose = Pose2D(pose.x + linear * math.cos(pose.yaw) * 0.1,
+                      pose.y + linear * math.sin(pose.yaw) * 0.1, pose.yaw + angular * 0.1)
     assert abs(pose.y) < 0.05 and abs(pose.yaw) < 0.1 and pose.x > 5.0
 
 

@@ -41,7 +41,7 @@ def test_package_world():
     assert world.interval_sim == pytest.approx(0.1)
     robot = world.robot
     assert robot.pose == pytest.approx((-3.5, -1.0, 0.0))
-    assert robot.odom_origin == robot.pose
+    assert robot.odom_origin == (0.0, 0.0, 0.0)  # Stage's odometry is in the world frame
     laser = robot.laser
     assert (laser.pose.x, laser.pose.y, laser.z) == pytest.approx((0.05, 0.0, 0.25))
     assert (laser.range_min, laser.range_max, laser.samples) == (0.0, 30.0, 541)
@@ -57,6 +57,7 @@ def test_real_stage_ros_world():
     assert world.warnings == []
     robot = world.robot
     assert robot.pose == pytest.approx((-11.277, 23.266, math.pi))
+    assert robot.pose.yaw == math.pi  # Stage keeps +pi (its quaternions follow)
     assert robot.origin == pytest.approx((-0.05, 0.0, 0.0))
     assert (robot.laser.pose.x, robot.laser.z) == pytest.approx((0.05, 0.25))
     assert robot.laser.samples == 1081
@@ -65,6 +66,7 @@ def test_real_stage_ros_world():
     assert names == ['floorplan', 'block']
     floorplan = world.obstacles[0]
     assert floorplan.pose == pytest.approx((-29.35, 27.0, math.pi / 2))
+    assert floorplan.boundary and floorplan.ranger_return == 1.0
     assert floorplan.size == (54.0, 58.7)
     assert world.obstacles[1].solid is None and world.obstacles[1].size == (0.5, 0.5)
 
@@ -91,10 +93,11 @@ def test_include_and_stage3_laser_and_pose3(tmp_path):
 
 def test_unsupported_keywords_warn_once_each(tmp_path):
     path = write(tmp_path, 'define l ranger ( sensor( noise 0.2 ) )\nspeedup 3\n'
-                 'position( velocity_bounds [ 1 2 ] l( ) color "red" )\n'
+                 'position( odom_error [ 1 2 ] l( ) color "red" )\n'
                  'model( pose [ 0 5 0 0 ] velocity_bounds [ 1 ] )\nspeedup 4\n')
     warnings = load_world(path).warnings
-    assert len(warnings) == 3
+    assert len(warnings) == 4
+    assert sum("'odom_error'" in w for w in warnings) == 1
     assert sum("'speedup'" in w for w in warnings) == 1
     assert sum("'velocity_bounds'" in w for w in warnings) == 1
     assert sum("'noise'" in w for w in warnings) == 1

@@ -5,7 +5,8 @@ import os
 import pytest
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.standins.stage.world import load_world, world_argument
+from lab3_0036465831.standins.stage.command_line import parse_stageros_args
+from lab3_0036465831.standins.stage.world import load_world
 
 # As in Stage's worlds/pioneer.inc and worlds/sick.inc: bodies drawn with block( ... ),
 # the ranger's sensor with its own pose.
@@ -60,14 +61,18 @@ def test_blocks_and_a_sensor_pose_like_stage_examples(tmp_path):
     laser = world.robot.laser
     assert (laser.range_min, laser.range_max, laser.samples) == (0.0, 8.0, 180)
     assert laser.fov == pytest.approx(math.pi)
-    # Ranger at (0.2, 0) facing +90 degrees; the sensor 0.05 ahead, 0.1 left of it, at +90.
-    assert laser.pose.x == pytest.approx(0.2 - 0.1)
-    assert laser.pose.y == pytest.approx(0.05)
-    assert laser.pose.yaw == pytest.approx(math.pi)
-    assert laser.z == pytest.approx(0.22 + 0.1)
-    assert [obstacle.size for obstacle in world.obstacles] == [(0.5, 0.5)]
-    assert not any("'pose'" in warning for warning in world.warnings)
-    assert any('block' in warning for warning in world.warnings)
+    # The ranger at (0.2, 0) facing +90 degrees is what stageros publishes as the mount;
+    # its sensor, 0.05 ahead and 0.1 left of it at +90, is where the beams start.
+    assert tuple(laser.pose) == pytest.approx((0.2, 0.0, math.pi / 2))
+    assert laser.z == pytest.approx(0.22)
+    assert tuple(laser.sensor) == pytest.approx((0.05, 0.1, math.pi / 2))
+    assert laser.ray_z == pytest.approx(0.22 + 0.1 + 0.02 / 2)
+    (box,) = world.obstacles
+    assert box.size == (0.5, 0.5)
+    # Bodies drawn with block( ... ) are their polygons, not boxes.
+    assert box.blocks[0].tolist() == [[0, 0], [0, 1], [1, 1], [1, 0]]
+    assert world.robot.blocks[0].tolist() == [[0.5, 0], [-0.5, 0.5], [-0.5, -0.5]]
+    assert world.warnings == []
 
 
 def test_a_world_defining_its_own_block_keeps_it(tmp_path):
@@ -82,17 +87,18 @@ def test_a_world_defining_its_own_block_keeps_it(tmp_path):
     assert world.robot.laser.samples == 180
 
 
-@pytest.mark.parametrize('argv, expected', [
-    ([], None), (['my.world'], 'my.world'), (['-g', 'my.world'], 'my.world'),
-    (['-g', '-u', '-c'], None),
+@pytest.mark.parametrize('argv, world, gui', [
+    ([], None, True), (['my.world'], 'my.world', True), (['-g', 'my.world'], 'my.world', False),
+    (['my.world', '-g'], 'my.world', False), (['-g', '-u', '-c'], None, False),
+    (['-u', 'my.world'], 'my.world', True),
 ])
-def test_world_argument_like_stageros(argv, expected):
-    assert world_argument(argv) == expected
+def test_command_line_like_stageros(argv, world, gui):
+    assert parse_stageros_args(argv) == (world, gui)
 
 
 @pytest.mark.parametrize('argv, match', [
     (['--gui', 'a.world'], 'unknown option --gui'), (['a.world', 'b.world'], 'one world file'),
 ])
-def test_world_argument_errors(argv, match):
+def test_command_line_errors(argv, match):
     with pytest.raises(Lab3Error, match=match):
-        world_argument(argv)
+        parse_stageros_args(argv)

@@ -3,8 +3,10 @@
 The tour visits points of a lattice over the world's free space, each far enough from every
 wall that the robot cannot touch one; consecutive points are joined by shortest paths on a
 grid of the world whose obstacles are grown by that clearance, and the paths are shortened
-wherever a straight line stays clear. The robot follows the resulting polyline with a pure
-pursuit controller, turning on the spot where the path bends sharply, and loops the tour.
+wherever a straight line stays clear. A length budget (what the robot can drive in the time
+it has) bounds the tour, and with it the planning time on large worlds. The robot follows
+the resulting polyline with a pure pursuit controller, turning on the spot where the path
+bends sharply, and loops the tour.
 """
 from __future__ import annotations
 
@@ -15,8 +17,9 @@ from typing import List, NamedTuple, Optional, Tuple
 import numpy as np
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.standins.stage.sim import OccupancyGrid, normalize_angle
-from lab3_0036465831.standins.stage.world import Pose2D, World
+from lab3_0036465831.geometry import Pose2D, dilate, pool_any, wrap_angle
+from lab3_0036465831.standins.stage.grid import OccupancyGrid
+from lab3_0036465831.standins.stage.world import World
 
 PLAN_CELL = 0.1        # metres: cell size of the planning grid
 _SQRT2 = math.sqrt(2.0)
@@ -36,26 +39,10 @@ class _PlanGrid:
         grid = OccupancyGrid(world)
         block = max(1, int(round(PLAN_CELL / grid.resolution)))
         self.cell = block * grid.resolution
-        rows, cols = grid.shape
-        coarse_rows, coarse_cols = -(-rows // block), -(-cols // block)
-        padded = np.zeros((coarse_rows * block, coarse_cols * block), dtype=bool)
-        padded[:rows, :cols] = grid.solid | grid.laser
-        solid = padded.reshape(coarse_rows, block, coarse_cols, block).any(axis=(1, 3))
         self.x0, self.y0 = grid.x0, grid.y0
-        # Grow obstacles by a disc of the clearance radius (plus half a cell of slack).
+        # Obstacles grown by a disc of the clearance radius (plus half a cell of slack).
         radius = int(math.ceil(clearance / self.cell + 0.5))
-        blocked = solid.copy()
-        for d_row in range(-radius, radius + 1):
-            for d_col in range(-radius, radius + 1):
-                if d_row * d_row + d_col * d_col > radius * radius:
-                    continue
-                shifted = np.zeros_like(solid)
-                shifted[max(0, d_row):coarse_rows + min(0, d_row),
-                        max(0, d_col):coarse_cols + min(0, d_col)] = \
-                    solid[max(0, -d_row):coarse_rows + min(0, -d_row),
-                          max(0, -d_col):coarse_cols + min(0, -d_col)]
-                blocked |= shifted
-        self.blocked = blocked
+        self.blocked = dilate(pool_any(grid.solid | grid.laser, block), radius)
 
     def cell_of(self, x: float, y: float) -> Tuple[int, int]:
         return (int(math.floor((y - self.y0) / self.cell)),
@@ -78,8 +65,15 @@ class _PlanGrid:
                 return False
         return True
 
-    def distances_from(self, start: Tuple[int, int]) -> Tuple[np.ndarray, np.ndarray]:
-        """Dijkstra over free cells (8-connected); return distances and predecessors."""
+    def distances_from(self, start: Tuple[int, int], limit: float = np.inf,
+                       goals: Optional[set] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """Dijkstra over free cells (8-connected); return distances and predecessors.
+
+        Args:
+            start: the (row, col) to measure from.
+            limit: stop beyond this path length (cells); farther cells stay at infinity.
+            goals: stop as soon as one of these cells is reached.
+        """
         rows, cols = self.blocked.shape
         distance = np.full((rows, cols), np.inf)
         parent = np.full((rows, cols), -1, dtype=np.int64)
@@ -91,6 +85,8 @@ class _PlanGrid:
             cost, (row, col) = heapq.heappop(queue)
             if cost > distance[row, col]:
                 continue
+            if cost > limit or (goals is not None and (row, col) in goals):
+                break
             for d_row, d_col, step in moves:
                 next_row, next_col = row + d_row, col + d_col
                 if not self.free(next_row, next_col):
@@ -115,7 +111,7 @@ class _PlanGrid:
 
 
 def plan_tour(world: World, start: Pose2D, clearance: float = 0.55,
-              spacing: float = 1.5) -> TourPlan:
+              spacing: float = 1.5, budget: float = np.inf) -> TourPlan:
     """Plan a closed exploration tour of the world's free space from ``start``.
 
     Args:
@@ -123,6 +119,9 @@ def plan_tour(world: World, start: Pose2D, clearance: float = 0.55,
         start: the robot's pose in the world.
         clearance: the least distance from the robot's centre to any obstacle, metres.
         spacing: the lattice pitch of the points to visit, metres.
+        budget: the longest tour worth planning, metres (what the robot can drive): only
+            points within half of it from the start are visited, and no more once the
+            tour is that long.
 
     Returns:
         The tour; its path starts at ``start`` and returns to it.
@@ -135,13 +134,17 @@ def plan_tour(world: World, start: Pose2D, clearance: float = 0.55,
     if not grid.free(*start_cell):
         raise Lab3Error('the start pose (%.2f, %.2f) is within %.2f m of an obstacle'
                         % (start.x, start.y, clearance))
-    distance, _ = grid.distances_from(start_cell)
+    distance, _ = grid.distances_from(start_cell, limit=budget / 2.0 / grid.cell)
     rows, cols = grid.blocked.shape
     pitch = max(1, int(round(spacing / grid.cell)))
     candidates = []
     for row in range(pitch // 2, rows, pitch):
         for col in range(pitch // 2, cols, pitch):
             # Snap each lattice point to the reachable cell nearest to it within half a pitch.
+            window = distance[max(0, row - pitch // 2):row + pitch // 2 + 1,
+                              max(0, col - pitch // 2):col + pitch // 2 + 1]
+            if not np.isfinite(window).any():
+                continue
             best = None
             for d_row in range(-(pitch // 2), pitch // 2 + 1):
                 for d_col in range(-(pitch // 2), pitch // 2 + 1):
@@ -157,18 +160,29 @@ def plan_tour(world: World, start: Pose2D, clearance: float = 0.55,
     # Greedy tour: always go to the nearest unvisited point (by path length).
     order = []
     current = start_cell
-    remaining = list(candidates)
+    remaining = set(candidates)
     path: List[Tuple[float, float]] = [(start.x, start.y)]
+    length = 0.0
     while remaining or current != start_cell:
-        distance, parent = grid.distances_from(current)
-        if remaining:
-            goal = remaining.pop(int(np.argmin([distance[cell] for cell in remaining])))
+        if remaining and length < budget:
+            distance, parent = grid.distances_from(current, goals=remaining)
+            reached = [cell for cell in remaining if np.isfinite(distance[cell])]
+            if not reached:
+                remaining = set()
+                continue
+            goal = min(reached, key=lambda cell: (distance[cell], cell))
+            remaining.discard(goal)
             order.append(goal)
         else:
+            remaining = set()
+            distance, parent = grid.distances_from(current, goals={start_cell})
             goal = start_cell  # close the tour
         # Each leg is shortened on its own, so that every lattice point stays on the tour.
         leg = [path[-1]] + grid.path_to(parent, goal)[1:]
-        path.extend(_shortcut(grid, leg)[1:])
+        leg = _shortcut(grid, leg)
+        length += float(sum(math.hypot(b[0] - a[0], b[1] - a[1])
+                            for a, b in zip(leg[:-1], leg[1:])))
+        path.extend(leg[1:])
         current = goal
     path.append((start.x, start.y))
     waypoints = np.array([grid.center(*cell) for cell in order])
@@ -218,8 +232,8 @@ class PurePursuit:
         target = self._target(pose)
         if target is None:
             return 0.0, 0.0
-        heading_error = normalize_angle(math.atan2(target[1] - pose.y, target[0] - pose.x)
-                                        - pose.yaw)
+        heading_error = wrap_angle(math.atan2(target[1] - pose.y, target[0] - pose.x)
+                                   - pose.yaw)
         if abs(heading_error) > math.radians(50.0):
             return 0.0, math.copysign(self.turn_rate, heading_error)
         distance = math.hypot(target[0] - pose.x, target[1] - pose.y)

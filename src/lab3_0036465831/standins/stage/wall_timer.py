@@ -6,7 +6,8 @@ react at human pace whatever the sim does (keyboard teleoperation) cannot be pac
 the simulator would wait for a clock that only it advances. This timer is rospy.Timer's
 shape on ``time.monotonic``: a daemon thread calls the callback every period, keeps to a
 fixed schedule (no drift from the callback's own run time) and, when it falls behind by
-more than a period, starts the schedule afresh instead of bursting to catch up.
+more than a period, starts the schedule afresh instead of bursting to catch up. A period of
+0 runs the callback back to back, as fast as it returns (headless Stage's unpaced world).
 """
 import threading
 import time
@@ -17,8 +18,8 @@ class WallTimer:
     """Call ``callback()`` every ``period`` wall-clock seconds until :meth:`shutdown`."""
 
     def __init__(self, period: float, callback: Callable[[], None], name: str = 'wall_timer'):
-        if not period > 0.0:
-            raise ValueError('period must be positive, got %r' % period)
+        if not period >= 0.0:
+            raise ValueError('period must not be negative, got %r' % period)
         self.period = float(period)
         self._callback = callback
         self._stopped = threading.Event()
@@ -41,4 +42,5 @@ class WallTimer:
             now = time.monotonic()
             if now - deadline > self.period:
                 deadline = now  # far behind: do not burst to catch up
-            self._stopped.wait(max(0.0, deadline - now))
+            if self.period > 0.0:
+                self._stopped.wait(max(0.0, deadline - now))
