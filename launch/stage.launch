@@ -5,11 +5,14 @@
        roslaunch lab3_0036465831 stage.launch rviz:=true
        roslaunch lab3_0036465831 stage.launch autopilot:=false rviz:=true
            then: rosrun lab3_0036465831 teleop_keyboard.py
-       roslaunch lab3_0036465831 stage.launch record:=true speedup:=2   (make stage-bag)
-       roslaunch lab3_0036465831 stage.launch sim:=stage   (the real stageros, if installed) -->
+       roslaunch lab3_0036465831 stage.launch gui:=false   (headless: as fast as it can)
+       roslaunch lab3_0036465831 stage.launch gui:=false record:=true   (make stage-bag)
+       roslaunch lab3_0036465831 stage.launch sim:=stage gui:=false   (the real stageros) -->
   <arg name="sim" default="lab3" doc="lab3: the package's stage_sim.py; stage: stage_ros's stageros"/>
   <arg name="world" default="$(find lab3_0036465831)/worlds/simple_rps.world" doc="Stage world file"/>
-  <arg name="speedup" default="1" doc="sim seconds per wall second (sim:=lab3 only)"/>
+  <arg name="gui" default="true"
+       doc="false: the simulator without its window (stageros -g), unpaced: as fast as it can"/>
+  <arg name="speedup" default="1" doc="sim seconds per wall second with gui:=true (sim:=lab3 only)"/>
   <arg name="autopilot" default="true" doc="drive the robot on an exploration tour"/>
   <arg name="duration" default="60" doc="sim seconds the autopilot drives"/>
   <arg name="rviz" default="false" doc="start RViz with rviz/lab3_stage.rviz"/>
@@ -24,13 +27,14 @@
   <!-- Stage sets it too; set here so that every node starts on the simulator's clock. -->
   <param name="/use_sim_time" value="true"/>
 
-  <node if="$(eval sim == 'lab3')" pkg="lab3_0036465831" type="stage_sim.py" name="stage"
-        required="true">
+  <!-- stageros's own name; -g (gui:=false) drops the window and with it the pacing. -->
+  <node if="$(eval sim == 'lab3')" pkg="lab3_0036465831" type="stage_sim.py" name="stageros"
+        args="$(eval '' if gui else '-g')" required="true">
     <param name="world" value="$(arg world)"/>
     <param name="speedup" value="$(arg speedup)"/>
   </node>
-  <node if="$(eval sim == 'stage')" pkg="stage_ros" type="stageros" name="stage"
-        args="$(arg world)" required="true"/>
+  <node if="$(eval sim == 'stage')" pkg="stage_ros" type="stageros" name="stageros"
+        args="$(eval ('' if gui else '-g ') + world)" required="true"/>
 
   <!-- Task 2 m) -->
   <node pkg="lab3_0036465831" type="trajectory_visualization.py" name="trajectory_visualization"

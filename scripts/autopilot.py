@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 """Drive the Stage robot on an exploration tour of its (known) world, then stop."""
 import os
+import threading
 
 import rospkg
 import rospy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
 
-from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.core.planar import yaw_from_quaternion
-from lab3_0036465831.standins.stage.world import Pose2D, load_world
+from lab3_0036465831.geometry import Pose2D, yaw_from_quaternion
+from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
+from lab3_0036465831.standins.stage.world import load_world
 
 PACKAGE = 'lab3_0036465831'
 
@@ -18,9 +20,13 @@ PACKAGE = 'lab3_0036465831'
 class Autopilot:
     """Explore the world headless: a planned tour, pure pursuit, a stop after a set time.
 
-    On the first ground-truth pose the node plans a closed tour of the world file's free
-    space from there (lattice points kept ``~clearance`` from every obstacle), then turns
-    every pose into a velocity command. After ``~duration`` seconds of sim time it
+    The node plans a closed tour of the world file's free space from the robot's start
+    pose before it subscribes to anything (lattice points kept ``~clearance`` from every
+    obstacle, the tour no longer than the robot drives in ``~duration``), so the robot
+    stands still while it plans, however fast the simulator runs. Then it sends one
+    velocity command per /clock tick (one per world step, at any sim speed, so the
+    simulator's 0.2 s watchdog never stops the robot), steering the latest ground-truth
+    pose along the tour. ``~duration`` seconds of sim time after its first command it
     publishes a zero Twist and stops commanding.
 
     ROS parameters:
@@ -36,9 +42,10 @@ class Autopilot:
 
     Subscribes:
         base_pose_ground_truth (nav_msgs/Odometry): the pose in the world's coordinates.
+        /clock (rosgraph_msgs/Clock): one command per tick.
 
     Publishes:
-        cmd_vel (geometry_msgs/Twist): the commands, one per pose message.
+        cmd_vel (geometry_msgs/Twist): the commands.
     """
 
     def __init__(self):
@@ -48,57 +55,61 @@ class Autopilot:
         self.duration = float(rospy.get_param('~duration', 60.0))
         self.speed = float(rospy.get_param('~speed', 0.6))
         self.turn = float(rospy.get_param('~turn', 1.0))
-        self.clearance = float(rospy.get_param('~clearance', 0.55))
-        self.spacing = float(rospy.get_param('~spacing', 1.5))
+        clearance = float(rospy.get_param('~clearance', 0.55))
+        spacing = float(rospy.get_param('~spacing', 1.5))
         self.exit_when_done = bool(rospy.get_param('~exit_when_done', False))
         try:
-            self.world = load_world(world_path)
+            world = load_world(world_path)
+            plan = plan_tour(world, world.robot.pose, clearance, spacing,
+                             budget=self.speed * self.duration)
         except Lab3Error as err:
             raise SystemExit('autopilot: %s' % err) from None
-        self.follower = None
+        self.follower = PurePursuit(plan.path, self.speed, self.turn)
+        length = float(sum(((plan.path[1:] - plan.path[:-1]) ** 2).sum(axis=1) ** 0.5))
+        rospy.loginfo('autopilot: exploring %s for %.1f s of sim time: a tour of %d points, '
+                      '%.1f m', world_path, self.duration, len(plan.waypoints), length)
+        self.lock = threading.Lock()
+        self.pose = None
         self.start_time = None
         self.done = False
         self.cmd_publisher = rospy.Publisher('cmd_vel', Twist, queue_size=10)
-        rospy.loginfo('autopilot: exploring %s for %.1f s of sim time', world_path,
-                      self.duration)
         self.pose_subscriber = rospy.Subscriber('base_pose_ground_truth', Odometry,
                                                 self.pose_callback, queue_size=1)
+        self.clock_subscriber = rospy.Subscriber('/clock', Clock, self.clock_callback,
+                                                 queue_size=1)
 
     def pose_callback(self, msg):
-        """Plan on the first pose; then command the next step of the tour."""
-        if self.done:
-            return
+        """Keep the latest ground-truth pose."""
         orientation = msg.pose.pose.orientation
-        pose = Pose2D(msg.pose.pose.position.x, msg.pose.pose.position.y,
-                      yaw_from_quaternion(orientation.z, orientation.w))
-        if self.follower is None:
-            try:
-                plan = plan_tour(self.world, pose, self.clearance, self.spacing)
-            except Lab3Error as err:
-                rospy.logerr('autopilot: cannot plan a tour: %s', err)
-                self.finish()
+        with self.lock:
+            self.pose = Pose2D(msg.pose.pose.position.x, msg.pose.pose.position.y,
+                               yaw_from_quaternion(orientation.z, orientation.w))
+
+    def clock_callback(self, msg):
+        """Command the next step of the tour, or stop once the time is up."""
+        with self.lock:
+            if self.done or self.pose is None:
                 return
-            self.follower = PurePursuit(plan.path, self.speed, self.turn)
-            self.start_time = msg.header.stamp
-            rospy.loginfo('autopilot: tour of %d points, %.1f m', len(plan.waypoints),
-                          float(sum(((plan.path[1:] - plan.path[:-1]) ** 2).sum(axis=1)
-                                    ** 0.5)))
-        if (msg.header.stamp - self.start_time).to_sec() >= self.duration:
-            rospy.loginfo('autopilot: done after %.1f s of sim time',
-                          (msg.header.stamp - self.start_time).to_sec())
-            self.finish()
-            return
-        linear, angular = self.follower.command(pose)
+            if self.start_time is None:
+                self.start_time = msg.clock
+            elapsed = (msg.clock - self.start_time).to_sec()
+            if elapsed >= self.duration:
+                self.done = True
+                linear, angular = 0.0, 0.0
+            else:
+                linear, angular = self.follower.command(self.pose)
         command = Twist()
         command.linear.x = linear
         command.angular.z = angular
         self.cmd_publisher.publish(command)
+        if self.done:
+            self.finish(elapsed)
 
-    def finish(self):
-        """Stop the robot and stop commanding (and end the node if asked to)."""
-        self.done = True
-        self.cmd_publisher.publish(Twist())
+    def finish(self, elapsed):
+        """Stop commanding (and end the node if asked to)."""
+        rospy.loginfo('autopilot: done after %.1f s of sim time', elapsed)
         self.pose_subscriber.unregister()
+        self.clock_subscriber.unregister()
         if self.exit_when_done:
             rospy.signal_shutdown('autopilot done')
 

@@ -4,7 +4,6 @@
 Speaks stageros's interface (topics, types, frames, rates and field conventions), so the
 assignment's Stage command lines work against it unchanged.
 """
-import math
 import os
 import threading
 
@@ -19,9 +18,10 @@ from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.geometry import quaternion_from_yaw
-from lab3_0036465831.standins.stage.sim import StageSimulation
-from lab3_0036465831.standins.stage.world import load_world, world_argument
+from lab3_0036465831.standins.stage.command_line import parse_stageros_args
+from lab3_0036465831.standins.stage.sim import WATCHDOG, StageSimulation, transform_quaternion
 from lab3_0036465831.standins.stage.wall_timer import WallTimer
+from lab3_0036465831.standins.stage.world import load_world
 
 PACKAGE = 'lab3_0036465831'
 ODOM_FRAME = 'odom'
@@ -33,54 +33,61 @@ LASER_FRAME = 'base_laser_link'
 class StageSim:
     """Simulate the world file's robot and publish what stageros publishes.
 
-    The world advances in fixed steps of the file's ``interval_sim`` (100 ms) of sim time;
-    after each step the node publishes the scan, the three transforms (each its own /tf
-    message, stamped with the step's time), odometry, ground truth and then /clock.
+    The world advances in fixed steps of the file's ``interval_sim`` (100 ms) of sim time.
+    After each step the node publishes, in stageros's order: the scan, the three transforms
+    (each its own /tf message, stamped with the step's time), odometry, ground truth and
+    then /clock. Everything that stageros reads from Stage before it moves the robot (the
+    scan, odometry and its transform) is one step behind the ground truth.
 
-    Pacing: a wall-clock timer (``WallTimer``) runs one step every ``interval_sim /
-    speedup`` wall seconds. rospy.Timer cannot drive it: this node sets ``/use_sim_time``
-    and publishes ``/clock`` itself, so a sim-time timer would wait on a clock that only it
-    advances.
+    Pacing: as stageros with its window, one step every ``interval_sim / speedup`` wall
+    seconds; headless (``-g``), as Stage 4.3 without its window, no pacing at all: the next
+    step starts as soon as the last one is published. A wall-clock thread (``WallTimer``)
+    drives it: this node sets ``/use_sim_time`` and publishes ``/clock`` itself, so a
+    sim-time timer would wait for a clock that only it advances. The world is loaded before
+    anything is published, so no node sees a clock without the transforms.
 
-    Command line: ``stage_sim.py [-g] [-c] [-u] [WORLD_FILE]``, as stageros (the options
-    are accepted and ignored); a world file given there wins over ~world.
+    Command line: ``stage_sim.py [-g] [-u] [-c] [WORLD_FILE]``, as stageros (``-u`` and
+    ``-c`` are accepted and change nothing); a world file given there wins over ~world.
 
     ROS parameters:
         ~world (str, default: the package's worlds/simple_rps.world): the Stage world file.
-        ~speedup (float, default 1.0): sim seconds per wall second.
+        ~speedup (float, default 1.0): sim seconds per wall second with the window.
+        ~base_watchdog_timeout (float, default 0.2): sim seconds a cmd_vel lasts (0: forever).
 
     Sets ``/use_sim_time`` to true.
 
     Publishes:
         /clock (rosgraph_msgs/Clock): sim time, one tick per step.
         base_scan (sensor_msgs/LaserScan): frame ``base_laser_link``; no return = exactly
-            range_max; intensities 1.0 on a hit, else 0; time_increment and scan_time 0.
-        odom (nav_msgs/Odometry): frame ``odom``, empty child_frame_id, pose relative to
-            the start pose (perfect odometry), twist = the commanded body velocity in
-            effect (zero once the watchdog has stopped the robot).
-        base_pose_ground_truth (nav_msgs/Odometry): the pose in the world's coordinates,
-            twist from the pose change over the step (world frame).
-        /tf (tf2_msgs/TFMessage): ``odom -> base_footprint``, ``base_footprint ->
-            base_link`` (identity), ``base_link -> base_laser_link`` (the laser mount).
+            range_max; intensities the ranger_return of what was hit (1.0), else 0;
+            time_increment and scan_time 0.
+        odom (nav_msgs/Odometry): frame ``odom`` (Stage's world frame), empty
+            child_frame_id, the pose in the world (perfect odometry), twist = the
+            commanded body velocity in effect (zero once the watchdog has stopped the robot).
+        base_pose_ground_truth (nav_msgs/Odometry): the same frames, the pose after the
+            step's move, twist from the pose change over the step (world frame).
+        /tf (tf2_msgs/TFMessage): ``base_link -> base_laser_link`` (the laser mount),
+            ``base_footprint -> base_link`` (identity), ``odom -> base_footprint`` (as
+            /odom). header.seq of every topic starts at 0 with the first step.
 
     Subscribes:
-        cmd_vel (geometry_msgs/Twist): linear.x and angular.z, held for 0.2 s of sim time.
+        cmd_vel (geometry_msgs/Twist): linear.x, linear.y (dropped by a differential drive)
+            and angular.z, held for ~base_watchdog_timeout.
 
     Services:
-        reset_positions (std_srvs/Empty): put the robot back at its start pose, stopped.
+        reset_positions (std_srvs/Empty): put the robot back at its start pose.
     """
 
     def __init__(self):
         default_world = os.path.join(rospkg.RosPack().get_path(PACKAGE), 'worlds',
                                      'simple_rps.world')
         try:
-            # As stageros: `stage_sim.py [-g] WORLD_FILE`; else the ~world parameter.
-            world_path = world_argument(rospy.myargv()[1:])
+            args = parse_stageros_args(rospy.myargv()[1:])
         except Lab3Error as err:
             raise SystemExit('stage_sim: %s' % err) from None
-        if world_path is None:
-            world_path = rospy.get_param('~world', default_world)
+        world_path = args.world or rospy.get_param('~world', default_world)
         self.speedup = float(rospy.get_param('~speedup', 1.0))
+        watchdog = float(rospy.get_param('~base_watchdog_timeout', WATCHDOG))
         if not self.speedup > 0.0:
             raise SystemExit('stage_sim: ~speedup must be positive, got %r' % self.speedup)
         try:
@@ -89,8 +96,7 @@ class StageSim:
             raise SystemExit('stage_sim: %s' % err) from None
         for warning in world.warnings:
             rospy.logwarn(warning)
-        self.sim = StageSimulation(world)
-        self.step_ns = int(round(world.interval_sim * 1e9))
+        self.sim = StageSimulation(world, watchdog)
         self.lock = threading.Lock()
         rospy.set_param('/use_sim_time', True)
 
@@ -105,38 +111,32 @@ class StageSim:
         self.scan.scan_time = 0.0
         self.scan.range_min = geometry.range_min
         self.scan.range_max = geometry.range_max
-        self.laser_mount = TransformStamped()
-        self.laser_mount.header.frame_id = BASE_FRAME
-        self.laser_mount.child_frame_id = LASER_FRAME
-        self.laser_mount.transform.translation.x = laser.pose.x
-        self.laser_mount.transform.translation.y = laser.pose.y
-        self.laser_mount.transform.translation.z = laser.z
-        self.laser_mount.transform.rotation = _quaternion(laser.pose.yaw)
-        self.footprint_to_base = TransformStamped()
-        self.footprint_to_base.header.frame_id = FOOTPRINT_FRAME
-        self.footprint_to_base.child_frame_id = BASE_FRAME
-        self.footprint_to_base.transform.rotation.w = 1.0
+        self.laser_mount = _transform(BASE_FRAME, LASER_FRAME, laser.pose.x, laser.pose.y,
+                                      laser.z, transform_quaternion(laser.pose.yaw))
+        self.footprint_to_base = _transform(FOOTPRINT_FRAME, BASE_FRAME, 0.0, 0.0, 0.0,
+                                            (0.0, 0.0, 0.0, 1.0))
 
+        self.scan_publisher = _publisher_from_seq_zero('base_scan', LaserScan)
+        self.odom_publisher = _publisher_from_seq_zero('odom', Odometry)
+        self.ground_truth_publisher = _publisher_from_seq_zero('base_pose_ground_truth',
+                                                               Odometry)
         self.clock_publisher = rospy.Publisher('/clock', Clock, queue_size=10)
-        self.scan_publisher = rospy.Publisher('base_scan', LaserScan, queue_size=10)
-        self.odom_publisher = rospy.Publisher('odom', Odometry, queue_size=10)
-        self.ground_truth_publisher = rospy.Publisher('base_pose_ground_truth', Odometry,
-                                                      queue_size=10)
         self.tf_broadcaster = tf2_ros.TransformBroadcaster()
-        rospy.loginfo('stage_sim: world %s, step %.0f ms, speedup %g, %d beams over %.2f deg',
-                      world_path, world.interval_sim * 1000.0, self.speedup, laser.samples,
-                      math.degrees(laser.fov))
+        rospy.loginfo('stage_sim: world %s, step %.0f ms, %s, %d beams over %.2f deg',
+                      world_path, world.interval_sim * 1000.0,
+                      'speedup %g' % self.speedup if args.gui else 'headless, unpaced',
+                      laser.samples, laser.fov * 180.0 / 3.141592653589793)
         self.cmd_subscriber = rospy.Subscriber('cmd_vel', Twist, self.cmd_vel_callback,
                                                queue_size=10)
         self.reset_service = rospy.Service('reset_positions', Empty, self.reset_callback)
-        self.timer = WallTimer(world.interval_sim / self.speedup, self.step_callback,
-                               name='stage_sim_step')
+        period = world.interval_sim / self.speedup if args.gui else 0.0
+        self.timer = WallTimer(period, self.step_callback, name='stage_sim_step')
         rospy.on_shutdown(self.timer.shutdown)
 
     def cmd_vel_callback(self, msg):
-        """Take the commanded body velocity (stage_ros uses linear.x and angular.z)."""
+        """Take the commanded velocity (linear.x, linear.y, angular.z, as stageros)."""
         with self.lock:
-            self.sim.command(msg.linear.x, msg.angular.z)
+            self.sim.command(msg.linear.x, msg.angular.z, msg.linear.y)
 
     def reset_callback(self, _request):
         """Put the robot back at its start pose."""
@@ -150,8 +150,7 @@ class StageSim:
             return
         with self.lock:
             step = self.sim.step()
-            step_count = self.sim.steps
-        time_ns = step_count * self.step_ns
+            time_ns = self.sim.time_ns
         stamp = rospy.Time(time_ns // 1000000000, time_ns % 1000000000)
         try:
             self.publish(step, stamp)
@@ -169,20 +168,15 @@ class StageSim:
         self.footprint_to_base.header.stamp = stamp
         self.tf_broadcaster.sendTransform(self.footprint_to_base)
 
-        odom = _odometry(stamp, step.odom)
+        odom = _odometry(stamp, step.odom, quaternion_from_yaw(step.odom.yaw))
         odom.twist.twist.linear.x = step.linear
         odom.twist.twist.angular.z = step.angular
         self.odom_publisher.publish(odom)
-        odom_to_footprint = TransformStamped()
-        odom_to_footprint.header.stamp = stamp
-        odom_to_footprint.header.frame_id = ODOM_FRAME
-        odom_to_footprint.child_frame_id = FOOTPRINT_FRAME
-        odom_to_footprint.transform.translation.x = step.odom.x
-        odom_to_footprint.transform.translation.y = step.odom.y
-        odom_to_footprint.transform.rotation = _quaternion(step.odom.yaw)
-        self.tf_broadcaster.sendTransform(odom_to_footprint)
+        self.tf_broadcaster.sendTransform(_transform(
+            ODOM_FRAME, FOOTPRINT_FRAME, step.odom.x, step.odom.y, 0.0,
+            transform_quaternion(step.odom.yaw), stamp))
 
-        ground_truth = _odometry(stamp, step.pose)
+        ground_truth = _odometry(stamp, step.pose, transform_quaternion(step.pose.yaw))
         velocity = step.ground_truth_velocity
         ground_truth.twist.twist.linear.x = velocity[0]
         ground_truth.twist.twist.linear.y = velocity[1]
@@ -191,23 +185,43 @@ class StageSim:
         self.clock_publisher.publish(Clock(clock=stamp))
 
 
-def _odometry(stamp, pose):
-    """Return an Odometry in the odom frame with ``pose``'s position and yaw, twist zero."""
+def _publisher_from_seq_zero(topic, message_type):
+    """A publisher whose first message has header.seq 0, as roscpp's (stageros) have.
+
+    rospy numbers the messages of a topic from 1 (it increments its count before each
+    message); starting the count one lower gives stageros's numbering.
+    """
+    publisher = rospy.Publisher(topic, message_type, queue_size=10)
+    publisher.impl.seq = -1
+    return publisher
+
+
+def _odometry(stamp, pose, quaternion):
+    """Return an Odometry in the odom frame with ``pose``'s position, twist zero."""
     odom = Odometry()
     odom.header.stamp = stamp
     odom.header.frame_id = ODOM_FRAME
     odom.pose.pose.position.x = pose.x
     odom.pose.pose.position.y = pose.y
-    odom.pose.pose.orientation = _quaternion(pose.yaw)
+    odom.pose.pose.orientation = Quaternion(*quaternion)
     return odom
 
 
-def _quaternion(yaw):
-    """Return the quaternion of a rotation by ``yaw`` about z."""
-    return Quaternion(*quaternion_from_yaw(yaw))
+def _transform(parent, child, x, y, z, quaternion, stamp=None):
+    """Return a TransformStamped ``parent -> child``."""
+    transform = TransformStamped()
+    if stamp is not None:
+        transform.header.stamp = stamp
+    transform.header.frame_id = parent
+    transform.child_frame_id = child
+    transform.transform.translation.x = x
+    transform.transform.translation.y = y
+    transform.transform.translation.z = z
+    transform.transform.rotation = Quaternion(*quaternion)
+    return transform
 
 
 if __name__ == '__main__':
-    rospy.init_node('stage')
+    rospy.init_node('stageros')
     node = StageSim()
     rospy.spin()
