@@ -2,10 +2,11 @@
 """rostest: scripts/stage_sim.py speaks stage_ros's interface, in a world this test writes.
 
 The simulator runs at speed-up 5 on a 6 m x 4 m room (test/stage_testworld.py). Checked:
-topics and types, frames and the tf chain (three /tf messages a step, no /tf_static), the
-LaserScan and Odometry field conventions, sim time at the set speed-up, scan ranges against
-ray casting on the room's wall segments, a cmd_vel moving the robot along the commanded arc,
-the 0.2 s watchdog stopping it, and reset_positions.
+topics and types, the node's name /stageros, frames and the tf chain (three /tf messages a
+step, no /tf_static), the LaserScan and Odometry field conventions, sim time at the set
+speed-up, scan ranges against ray casting on the room's wall segments, odometry in Stage's
+world frame one step behind the ground truth, a cmd_vel moving the robot by forward Euler
+steps, the 0.2 s watchdog stopping it, and reset_positions back to the world pose.
 """
 import math
 import os
@@ -29,9 +30,8 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty
 from tf2_msgs.msg import TFMessage
 
+from lab3_0036465831.geometry import Pose2D, compose
 from lab3_0036465831.standins.fer.raycast import cast_scans
-from lab3_0036465831.standins.stage.sim import compose, integrate_diff_drive
-from lab3_0036465831.standins.stage.world import Pose2D
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import stage_testworld  # noqa: E402
@@ -136,7 +136,7 @@ class TestStageInterface(unittest.TestCase):
                     '/clock': 'rosgraph_msgs/Clock', '/tf': 'tf2_msgs/TFMessage'}
         for topic, message_type in expected.items():
             self.assertEqual(self.master_topics.get(topic), message_type, topic)
-        published = {topic for topic, nodes in self.publications if '/stage' in nodes}
+        published = {topic for topic, nodes in self.publications if '/stageros' in nodes}
         self.assertEqual(published, set(expected) | {'/rosout'})
         self.assertIs(self.use_sim_time, True)
 
@@ -190,6 +190,7 @@ class TestStageInterface(unittest.TestCase):
 
     def test_scan_fields_and_ranges_equal_ray_casting(self):
         scans = {scan.header.stamp: scan for scan in self.recorders['scan'].messages()}
+        odoms = {odom.header.stamp: odom for odom in self.recorders['odom'].messages()}
         truths = self.recorders['truth'].messages()
         compared = 0
         for truth in truths[::7]:
@@ -203,37 +204,64 @@ class TestStageInterface(unittest.TestCase):
             self.assertAlmostEqual(scan.angle_increment, math.radians(1.0), places=6)
             self.assertEqual(len(scan.ranges), 271)
             self.assertEqual(len(scan.intensities), 271)
-            robot = Pose2D(truth.pose.pose.position.x, truth.pose.pose.position.y,
-                           yaw_of(truth.pose.pose.orientation))
+            # A scan is taken before the step's move: at the pose one step before.
+            odom = odoms.get(truth.header.stamp)
+            if odom is None:
+                continue
+            robot = Pose2D(odom.pose.pose.position.x, odom.pose.pose.position.y,
+                           yaw_of(odom.pose.pose.orientation))
             laser = compose(robot, Pose2D(*stage_testworld.LASER_POSE[:2], 0.0))
             expected, _ = cast_scans(np.array([[laser.x, laser.y]]), np.array([laser.yaw]),
                                      scan.angle_min, scan.angle_increment, len(scan.ranges),
                                      stage_testworld.wall_segments())
             error = np.abs(np.array(scan.ranges) - np.minimum(expected[0], scan.range_max))
-            self.assertGreaterEqual(np.mean(error < 1e-4), 0.97)
-            self.assertLessEqual(error.max(), stage_testworld.PIXEL + 1e-4)
+            # Stage's walk stops in the cell of the face, about a cell (here 0.05 m) off.
+            self.assertGreaterEqual(np.mean(error <= 2 * stage_testworld.PIXEL), 0.9)
             self.assertTrue(all(i == 1.0 for i in scan.intensities))  # a closed room
             compared += 1
         self.assertGreaterEqual(compared, 5)
 
-    def test_cmd_vel_moves_the_robot_along_the_arc_and_the_watchdog_stops_it(self):
+    def test_odometry_is_the_world_pose_one_step_behind_the_ground_truth(self):
+        odoms = {msg.header.stamp: msg for msg in self.recorders['odom'].messages()}
+        truths = {msg.header.stamp: msg for msg in self.recorders['truth'].messages()}
+        step = rospy.Duration(0, 100000000)
+        compared = 0
+        for stamp, odom in odoms.items():
+            truth = truths.get(stamp - step)
+            if truth is None or stamp > self.reset_stamp:
+                continue
+            # Stage 4.3 reports the world pose as odometry, read before the step's move.
+            self.assertEqual(pose_of(odom.pose.pose)[:2], pose_of(truth.pose.pose)[:2], stamp)
+            self.assertAlmostEqual(pose_of(odom.pose.pose)[2], pose_of(truth.pose.pose)[2],
+                                   places=9)
+            compared += 1
+        self.assertGreater(compared, 30)
+        first = odoms[min(odoms)].pose.pose
+        self.assertAlmostEqual(first.position.x, stage_testworld.ROBOT_POSE[0], places=9)
+        self.assertAlmostEqual(first.position.y, stage_testworld.ROBOT_POSE[1], places=9)
+
+    def test_cmd_vel_moves_the_robot_by_euler_steps_and_the_watchdog_stops_it(self):
         odoms = [msg for msg in self.recorders['odom'].messages()
                  if msg.header.stamp <= self.reset_stamp]
         moving = [i for i, msg in enumerate(odoms) if msg.twist.twist.linear.x != 0.0]
         self.assertGreaterEqual(len(moving), 25)
-        for i in moving[1:]:
+        for i in moving[:-1]:
+            if i + 1 >= len(odoms):
+                continue
+            # The twist at stamp t is the velocity of step t; the next odometry (read after
+            # that step's move) is one forward Euler step on: position along the old yaw.
             self.assertAlmostEqual(odoms[i].twist.twist.linear.x, COMMAND[0])
             self.assertAlmostEqual(odoms[i].twist.twist.angular.z, COMMAND[1])
-            previous = odoms[i - 1].pose.pose
-            current = odoms[i].pose.pose
-            expected = integrate_diff_drive(
-                Pose2D(previous.position.x, previous.position.y, yaw_of(previous.orientation)),
-                COMMAND[0], COMMAND[1], 0.1)
-            self.assertAlmostEqual(current.position.x, expected.x, places=9)
-            self.assertAlmostEqual(current.position.y, expected.y, places=9)
-            self.assertAlmostEqual(yaw_of(current.orientation), expected.yaw, places=9)
-        # The watchdog: the robot moves for at most 0.2 s of sim time after the last
-        # command, then stands still with a zero twist.
+            x, y, yaw = pose_of(odoms[i].pose.pose)
+            expected = (x + COMMAND[0] * math.cos(yaw) * 0.1,
+                        y + COMMAND[0] * math.sin(yaw) * 0.1, yaw + COMMAND[1] * 0.1)
+            got = pose_of(odoms[i + 1].pose.pose)
+            self.assertAlmostEqual(got[0], expected[0], places=9)
+            self.assertAlmostEqual(got[1], expected[1], places=9)
+            self.assertAlmostEqual(math.remainder(got[2] - expected[2], 2 * math.pi), 0.0,
+                                   places=9)
+        # The watchdog: a command holds until 0.2 s of sim time after the clock it came
+        # on, then the robot stands still with a zero twist.
         last_command = self.command_stamps[-1]
         after = [msg for msg in odoms if msg.header.stamp > last_command]
         still = [msg for msg in after
@@ -248,19 +276,22 @@ class TestStageInterface(unittest.TestCase):
         moved_after = [msg for msg in after if msg.twist.twist.linear.x != 0.0]
         self.assertLessEqual(len(moved_after), 3)
 
-    def test_reset_positions_returns_to_the_start(self):
+    def test_reset_positions_returns_to_the_world_pose(self):
         after = [msg for msg in self.recorders['odom'].messages()
                  if msg.header.stamp > self.reset_stamp]
         self.assertTrue(after)
         before = [msg for msg in self.recorders['odom'].messages()
                   if msg.header.stamp <= self.reset_stamp]
-        self.assertGreater(abs(before[-1].pose.pose.position.x), 0.3)
-        final = after[-1].pose.pose
-        self.assertAlmostEqual(final.position.x, 0.0, places=9)
-        self.assertAlmostEqual(final.position.y, 0.0, places=9)
-        truth = self.recorders['truth'].messages()[-1].pose.pose.position
-        self.assertAlmostEqual(truth.x, stage_testworld.ROBOT_POSE[0], places=9)
-        self.assertAlmostEqual(truth.y, stage_testworld.ROBOT_POSE[1], places=9)
+        start = stage_testworld.ROBOT_POSE
+        self.assertGreater(abs(before[-1].pose.pose.position.x - start[0]), 0.3)
+        for final in (after[-1].pose.pose, self.recorders['truth'].messages()[-1].pose.pose):
+            self.assertAlmostEqual(final.position.x, start[0], places=9)
+            self.assertAlmostEqual(final.position.y, start[1], places=9)
+            self.assertAlmostEqual(yaw_of(final.orientation), math.radians(start[2]), places=9)
+
+
+def pose_of(pose):
+    return (pose.position.x, pose.position.y, yaw_of(pose.orientation))
 
 
 if __name__ == '__main__':

@@ -1,16 +1,17 @@
 #!/usr/bin/env python3
 """rostest: launch/stage.launch maps a world this test writes, and records the bag.
 
-roslaunch runs stage.launch with ``record:=true`` on the 6 m x 4 m room of
+roslaunch runs stage.launch headless (``gui:=false``: unpaced, as fast as the machine
+allows) with ``record:=true`` on the 6 m x 4 m room of
 test/stage_testworld.py: the simulator, the autopilot, trajectory_visualization.py (fixed
 frame odom) and laserscan_to_points.py (scan:=base_scan, accumulating every scan), and
 ``rosbag record -o <tmp>/stage_exploration /tf /base_scan``. When the autopilot is done the
-run ends by itself. Checked: the trajectory and the map are in ``odom``, the trajectory
-stays clear of the walls, the map's points lie on the walls (the share within 5 cm is
-printed), and the bag holds exactly /tf and /base_scan.
+run ends by itself. Checked: the trajectory and the map are in ``odom`` (Stage's world
+frame: the world file's coordinates), the trajectory stays clear of the walls, the map's
+points lie on the walls (the share within 5 cm is printed), and the bag holds exactly /tf
+and /base_scan.
 """
 import glob
-import math
 import os
 import signal
 import subprocess
@@ -26,14 +27,11 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-from lab3_0036465831.standins.stage.world import Pose2D
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import stage_testworld  # noqa: E402
 
 PACKAGE = 'lab3_0036465831'
 DURATION = 25.0   # sim seconds of driving
-SPEEDUP = 3.0
 ON_WALL = 0.05    # metres
 
 
@@ -52,15 +50,6 @@ class Latest:
             self.count += 1
 
 
-def to_world(points):
-    """Map (N, 2) points from odom (the robot's start pose) into the world's coordinates."""
-    start = Pose2D(stage_testworld.ROBOT_POSE[0], stage_testworld.ROBOT_POSE[1],
-                   math.radians(stage_testworld.ROBOT_POSE[2]))
-    cos_yaw, sin_yaw = math.cos(start.yaw), math.sin(start.yaw)
-    return np.stack([start.x + points[:, 0] * cos_yaw - points[:, 1] * sin_yaw,
-                     start.y + points[:, 0] * sin_yaw + points[:, 1] * cos_yaw], axis=1)
-
-
 class TestStageMapping(unittest.TestCase):
     """One autopilot run of stage.launch with recording."""
 
@@ -68,11 +57,12 @@ class TestStageMapping(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('stage_mapping_test')
         cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_stage_map_')
-        world = stage_testworld.write_test_world(cls.workdir.name)
+        # On Stage's usual 0.02 m cells (a beam stops about a cell beyond the face).
+        world = stage_testworld.write_test_world(cls.workdir.name, resolution=0.02)
         cls.points = Latest('points', Marker)
         cls.trajectory = Latest('robot_positions', Marker)
         command = ['roslaunch', PACKAGE, 'stage.launch', 'world:=%s' % world,
-                   'speedup:=%g' % SPEEDUP, 'duration:=%g' % DURATION, 'record:=true',
+                   'gui:=false', 'duration:=%g' % DURATION, 'record:=true',
                    'bag_prefix:=%s' % os.path.join(cls.workdir.name, 'stage_exploration')]
         cls.log_path = os.path.join(cls.workdir.name, 'roslaunch.log')
         start = time.monotonic()
@@ -80,7 +70,7 @@ class TestStageMapping(unittest.TestCase):
             launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL)
             try:
-                cls.returncode = launch.wait(DURATION / SPEEDUP + 40.0)
+                cls.returncode = launch.wait(DURATION * 2 + 60.0)
             except subprocess.TimeoutExpired:
                 launch.send_signal(signal.SIGINT)
                 launch.wait(20.0)
@@ -103,7 +93,8 @@ class TestStageMapping(unittest.TestCase):
         self.assertIsNotNone(marker, self.log[-3000:])
         self.assertEqual(marker.header.frame_id, 'odom')
         self.assertEqual(marker.type, Marker.LINE_STRIP)
-        points = to_world(np.array([[p.x, p.y] for p in marker.points]))
+        # odom is Stage's world frame: the points are in the world file's coordinates.
+        points = np.array([[p.x, p.y] for p in marker.points])
         length = np.hypot(*np.diff(points, axis=0).T).sum()
         print('trajectory: %d points, %.1f m' % (len(points), length))
         self.assertGreater(length, 5.0)
@@ -113,7 +104,7 @@ class TestStageMapping(unittest.TestCase):
         marker = self.points.message
         self.assertIsNotNone(marker, self.log[-3000:])
         self.assertEqual(marker.header.frame_id, 'odom')
-        points = to_world(np.array([[p.x, p.y] for p in marker.points]))
+        points = np.array([[p.x, p.y] for p in marker.points])
         self.assertGreater(len(points), 5000)
         share = float(np.mean(stage_testworld.distance_to_walls(points) <= ON_WALL))
         print('map: %d points, %.2f %% within %.0f cm of a wall'

@@ -8,67 +8,36 @@ on clock c is applied in step c + 0.1. Here the same commands go into the same s
 and every message of the recording must come out the same: poses, twists, quaternions,
 scans (ranges and intensities, to the float32 bit), sequence numbers.
 """
+import hashlib
 import json
 import math
 import os
+import sys
 
 import numpy as np
 import pytest
 
 from lab3_0036465831.geometry import quaternion_from_yaw
-from lab3_0036465831.ros_io.bagio import open_bag
 from lab3_0036465831.standins.stage.sim import StageSimulation, transform_quaternion
 from lab3_0036465831.standins.stage.world import load_world
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+from stage_recordings import (RUNS, SIMPLE_RPS_SHA256, available, read_recording,  # noqa: E402
+                              script, step_number)
+
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-REAL = os.path.join(REPO, '..', 'shared', 'data', 'real')
-REFERENCE = os.path.join(REAL, 'stage_reference')
-# world, bag, the driver's first clock, the first command lost (simple_rps's start-up race)
-RUNS = {
-    'willow': (os.path.join(REAL, 'stage_world', 'willow-erratic.world'),
-               'willow_scripted.bag', 0.1, False),
-    'simple_rps': (os.path.join(REPO, 'worlds', 'simple_rps.world'),
-                   'simple_rps_scripted.bag', 0.1, True),
-    'open_field': (os.path.join(REFERENCE, 'open_field.world'), 'open_field_scripted.bag',
-                   0.2, False),
-}
-SIMPLE_RPS_SHA256 = '0179aba2720ae9e9e926d5a247d2ed1241d83803d916fe692beb6373b44a6a75'
-
-
-def script(t):
-    """The recordings' command at t seconds after the driver's first clock, or None."""
-    for end, command in ((8.0, (0.3, 0.2)), (16.0, (0.5, -0.3)), (20.0, (0.0, 0.6)),
-                         (22.0, (0.4, 0.0))):
-        if t < end - 1e-9:
-            return command
-    return None
-
-
-def _steps(ticks):
-    return int(round(ticks * 10))
+_steps = step_number
 
 
 def recording(name):
-    """Return the recording's messages by (topic, step number), step n at stamp n * 0.1."""
-    path = os.path.join(REFERENCE, RUNS[name][1])
-    if not os.path.isfile(path) or not os.path.isfile(RUNS[name][0]):
-        pytest.skip('reference recording %s absent' % path)
-    messages = {}
-    with open_bag(path) as bag:
-        for topic, msg, _ in bag.read_messages(
-                topics=['/odom', '/base_pose_ground_truth', '/base_scan', '/tf']):
-            if topic == '/tf':
-                transform = msg.transforms[0]
-                if transform.child_frame_id == 'base_footprint':
-                    messages[('tf', _steps(transform.header.stamp.to_sec()))] = transform
-            else:
-                messages[(topic, _steps(msg.header.stamp.to_sec()))] = msg
-    return messages
+    if not available(name):
+        pytest.skip('reference recording of %s absent' % name)
+    return read_recording(name)
 
 
 def replay(name):
     """Run the simulation with the recording's commands; return its Step per step number."""
-    world_path, _, first_clock, lost_first = RUNS[name]
+    world_path, _, first_clock, lost_first, _ = RUNS[name]
     sim = StageSimulation(load_world(world_path))
     reset = _steps(first_clock) + 260
     steps = {}
@@ -160,11 +129,10 @@ def test_stalls_and_the_watchdog(run):
         assert not steps[number].stalled
 
 
-@pytest.mark.parametrize('world, name', [('willow-erratic', 'willow'),
-                                         ('simple_rps', 'simple_rps')])
-def test_first_scan_is_the_real_first_scan(world, name):
-    path = os.path.join(REFERENCE, 'first_scan_%s.json' % world)
-    if not os.path.isfile(path):
+@pytest.mark.parametrize('name', ['willow', 'simple_rps'])
+def test_first_scan_is_the_real_first_scan(name):
+    path = RUNS[name].first_scan
+    if not os.path.isfile(path) or not os.path.isfile(RUNS[name].world):
         pytest.skip('reference scan %s absent' % path)
     with open(path) as handle:
         first = json.load(handle)
@@ -181,13 +149,12 @@ def test_first_scan_is_the_real_first_scan(world, name):
 
 
 def test_simple_rps_is_the_world_the_recording_was_made_with():
-    import hashlib
     with open(os.path.join(REPO, 'worlds', 'simple_rps.world'), 'rb') as handle:
         assert hashlib.sha256(handle.read()).hexdigest() == SIMPLE_RPS_SHA256
 
 
 def test_willow_start_pose_and_yaw_sign():
-    if not os.path.isfile(RUNS['willow'][0]):
+    if not os.path.isfile(RUNS['willow'].world):
         pytest.skip('real data folder absent')
     pose = load_world(RUNS['willow'][0]).robot.pose
     assert (pose.x, pose.y, pose.yaw) == (-11.277, 23.266, math.pi)
