@@ -36,6 +36,14 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>graphviz</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- What the assignment runs and this package stands in for where it does not exist:
+       on Debian 12 (whose ROS sets ROS_DISTRO to Debian) there is no stage_ros,
+       teleop_twist_keyboard, turtlesim or rqt_tf_tree; on a ROS distribution such as
+       Noetic rosdep installs them (REP 149 conditions). -->
+  <exec_depend condition="$ROS_DISTRO != Debian">stage_ros</exec_depend>
+  <exec_depend condition="$ROS_DISTRO != Debian">teleop_twist_keyboard</exec_depend>
+  <exec_depend condition="$ROS_DISTRO != Debian">turtlesim</exec_depend>
+  <exec_depend condition="$ROS_DISTRO != Debian">rqt_tf_tree</exec_depend>
 
   <test_depend>laser_geometry</test_depend>
   <test_depend>rostest</test_depend>

@@ -79,7 +79,7 @@ def fer_extent():
 
 
 def stage_extent():
-    """Return the corners of the world's models in the odom frame (odometry starts at 0)."""
+    """Return the corners of the world's models in the odom frame (Stage's world frame)."""
     world = load_world(os.path.join(TOP, 'worlds', 'simple_rps.world'))
     origin = world.robot.odom_origin
     corners = []

@@ -7,9 +7,10 @@ import os
 import numpy as np
 import pytest
 
+from lab3_0036465831.geometry import Pose2D, compose, dilate
 from lab3_0036465831.ros_io.bagio import open_bag
-from lab3_0036465831.standins.stage.sim import OccupancyGrid, compose
-from lab3_0036465831.standins.stage.world import Pose2D, load_world
+from lab3_0036465831.standins.stage.grid import OccupancyGrid
+from lab3_0036465831.standins.stage.world import load_world
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BAGS = sorted(glob.glob(os.path.join(REPO, 'bags', 'stage_exploration_*.bag')))
@@ -64,20 +65,13 @@ def test_scans_placed_with_the_bag_tf_lie_on_the_world_walls(bag_messages):
         elif transform.child_frame_id == 'base_laser_link':
             mount = pose
     grid = OccupancyGrid(world)
-    near = grid.laser.copy()
-    reach = int(math.ceil(0.05 / grid.resolution))
-    for _ in range(reach):
-        grown = near.copy()
-        grown[1:, :] |= near[:-1, :]
-        grown[:-1, :] |= near[1:, :]
-        grown[:, 1:] |= grown[:, :-1].copy()
-        grown[:, :-1] |= grown[:, 1:].copy()
-        near = grown
+    near = dilate(grid.laser, int(math.ceil(0.05 / grid.resolution)), disc=False)
     on_wall = []
     for topic, scan, _ in messages:
         if topic != '/base_scan' or scan.header.stamp not in odom_pose:
             continue
-        laser = compose(compose(world.robot.odom_origin, odom_pose[scan.header.stamp]), mount)
+        # odom is Stage's world frame: the transforms place the scans in the world file.
+        laser = compose(odom_pose[scan.header.stamp], mount)
         ranges = np.array(scan.ranges)
         angles = laser.yaw + scan.angle_min + np.arange(ranges.size) * scan.angle_increment
         keep = ranges < scan.range_max

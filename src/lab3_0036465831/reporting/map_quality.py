@@ -67,7 +67,7 @@ def stage_share_on_walls(world_path: str, points: np.ndarray,
     Raises:
         Lab3Error: the world file cannot be read.
     """
-    from lab3_0036465831.standins.stage.sim import OccupancyGrid
+    from lab3_0036465831.standins.stage.grid import OccupancyGrid
     from lab3_0036465831.standins.stage.world import load_world
     if not len(points):
         return None
