@@ -68,7 +68,7 @@ class StageSim:
             step's move, twist from the pose change over the step (world frame).
         /tf (tf2_msgs/TFMessage): ``base_link -> base_laser_link`` (the laser mount),
             ``base_footprint -> base_link`` (identity), ``odom -> base_footprint`` (as
-            /odom). header.seq of every topic starts at 0 with the first step.
+            /odom). header.seq is the step number from 0 (stamp 0.1 s), as stageros's.
 
     Subscribes:
         cmd_vel (geometry_msgs/Twist): linear.x, linear.y (dropped by a differential drive)
@@ -116,10 +116,10 @@ class StageSim:
         self.footprint_to_base = _transform(FOOTPRINT_FRAME, BASE_FRAME, 0.0, 0.0, 0.0,
                                             (0.0, 0.0, 0.0, 1.0))
 
-        self.scan_publisher = _publisher_from_seq_zero('base_scan', LaserScan)
-        self.odom_publisher = _publisher_from_seq_zero('odom', Odometry)
-        self.ground_truth_publisher = _publisher_from_seq_zero('base_pose_ground_truth',
-                                                               Odometry)
+        self.scan_publisher = rospy.Publisher('base_scan', LaserScan, queue_size=10)
+        self.odom_publisher = rospy.Publisher('odom', Odometry, queue_size=10)
+        self.ground_truth_publisher = rospy.Publisher('base_pose_ground_truth', Odometry,
+                                                      queue_size=10)
         self.clock_publisher = rospy.Publisher('/clock', Clock, queue_size=10)
         self.tf_broadcaster = tf2_ros.TransformBroadcaster()
         rospy.loginfo('stage_sim: world %s, step %.0f ms, %s, %d beams over %.2f deg',
@@ -151,18 +151,19 @@ class StageSim:
         with self.lock:
             step = self.sim.step()
             time_ns = self.sim.time_ns
+            number = self.sim.steps
         stamp = rospy.Time(time_ns // 1000000000, time_ns % 1000000000)
         try:
-            self.publish(step, stamp)
+            self.publish(step, stamp, number - 1)
         except rospy.ROSException:
             pass  # shutting down: the publishers are closed
 
-    def publish(self, step, stamp):
+    def publish(self, step, stamp, seq):
         """Publish one step's messages in stageros's order, the clock last."""
         self.scan.header.stamp = stamp
         self.scan.ranges = step.ranges.tolist()
         self.scan.intensities = step.intensities.tolist()
-        self.scan_publisher.publish(self.scan)
+        _publish_numbered(self.scan_publisher, self.scan, seq)
         self.laser_mount.header.stamp = stamp
         self.tf_broadcaster.sendTransform(self.laser_mount)
         self.footprint_to_base.header.stamp = stamp
@@ -171,7 +172,7 @@ class StageSim:
         odom = _odometry(stamp, step.odom, quaternion_from_yaw(step.odom.yaw))
         odom.twist.twist.linear.x = step.linear
         odom.twist.twist.angular.z = step.angular
-        self.odom_publisher.publish(odom)
+        _publish_numbered(self.odom_publisher, odom, seq)
         self.tf_broadcaster.sendTransform(_transform(
             ODOM_FRAME, FOOTPRINT_FRAME, step.odom.x, step.odom.y, 0.0,
             transform_quaternion(step.odom.yaw), stamp))
@@ -181,19 +182,19 @@ class StageSim:
         ground_truth.twist.twist.linear.x = velocity[0]
         ground_truth.twist.twist.linear.y = velocity[1]
         ground_truth.twist.twist.angular.z = velocity[2]
-        self.ground_truth_publisher.publish(ground_truth)
+        _publish_numbered(self.ground_truth_publisher, ground_truth, seq)
         self.clock_publisher.publish(Clock(clock=stamp))
 
 
-def _publisher_from_seq_zero(topic, message_type):
-    """A publisher whose first message has header.seq 0, as roscpp's (stageros) have.
+def _publish_numbered(publisher, msg, seq):
+    """Publish a message with header.seq ``seq``, as stageros (roscpp) numbers them.
 
-    rospy numbers the messages of a topic from 1 (it increments its count before each
-    message); starting the count one lower gives stageros's numbering.
+    roscpp counts every message of a topic from 0, sent to a subscriber or not, so seq is
+    the step number minus one; rospy overwrites header.seq with its own count, from 1 and
+    of sent messages only. Setting that count just before publishing gives stageros's.
     """
-    publisher = rospy.Publisher(topic, message_type, queue_size=10)
-    publisher.impl.seq = -1
-    return publisher
+    publisher.impl.seq = seq - 1
+    publisher.publish(msg)
 
 
 def _odometry(stamp, pose, quaternion):
