@@ -316,29 +316,29 @@ def _jump(grid: OccupancyGrid, regions: np.ndarray, beams: _Beams,
     ended = np.zeros(index.size, dtype=bool)
     x_offset, y_offset = grid.x0_cell >> REGION_BITS, grid.y0_cell >> REGION_BITS
     while where.size:
-        xcx, xcy, ycx, ycy, dist_x, dist_y, jxx, jxy, jyx, jyy, jdx, jdy = state
-        across_x = dist_x < dist_y
-        distance = np.where(across_x, dist_x, dist_y)
-        gx, gy = np.where(across_x, xcx, ycx), np.where(across_x, xcy, ycy)
+        across_x = state[4] < state[5]
+        gx = np.where(across_x, state[0], state[2])
+        gy = np.where(across_x, state[1], state[3])
+        distance = np.where(across_x, state[4], state[5])
         n_now = np.trunc(n[where] - distance).astype(np.int64)
-        state = np.stack([np.where(across_x, xcx + jxx, xcx), np.where(across_x, xcy + jxy, xcy),
-                          np.where(across_x, ycx, ycx + jyx), np.where(across_x, ycy, ycy + jyy),
-                          np.where(across_x, jdx, dist_x - dist_y),
-                          np.where(across_x, dist_y - dist_x, jdy), jxx, jxy, jyx, jyy, jdx, jdy])
+        # Stage's updates, each crossing moving on by its jump; adding 0 changes nothing.
+        state[0:2] += state[6:8] * across_x
+        state[2:4] += state[8:10] * ~across_x
+        state[4], state[5] = (np.where(across_x, state[10], state[4] - state[5]),
+                              np.where(across_x, state[5] - state[4], state[11]))
         n[where] = n_now
-        position[:, where] = np.stack([gx, gy])
+        position[0, where], position[1, where] = gx, gy
         finished = n_now <= 0
-        ended[where[finished]] = True
         rx = (np.trunc(gx).astype(np.int64) >> REGION_BITS) - x_offset
         ry = (np.trunc(gy).astype(np.int64) >> REGION_BITS) - y_offset
         inside = (rx >= 0) & (rx < regions.shape[1]) & (ry >= 0) & (ry < regions.shape[0])
-        landed = np.zeros(where.size, dtype=bool)
-        landed[inside] = regions[ry[inside], rx[inside]]
-        keep = ~finished & ~landed
-        done = where[~keep]
-        # Scatter the crossings of the beams leaving the loop back into their state.
-        _store_crossings(beams, index[done], state[:, ~keep])
-        state, where = state[:, keep], where[keep]
+        leaving = finished.copy()
+        leaving[inside] |= regions[ry[inside], rx[inside]]
+        if leaving.any():
+            ended[where[finished]] = True
+            # Scatter the crossings of the beams leaving the loop back into their state.
+            _store_crossings(beams, index[where[leaving]], state[:, leaving])
+            state, where = state[:, ~leaving], where[~leaving]
     beams.gx[index], beams.gy[index] = position[0], position[1]
     beams.n[index] = n
     beams.entering[index] = True
