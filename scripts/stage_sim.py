@@ -10,10 +10,11 @@ import threading
 import rospkg
 import rospy
 import tf2_ros
-from geometry_msgs.msg import Quaternion, TransformStamped, Twist
+from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Twist, Vector3
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
+from std_msgs.msg import Header
 from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
@@ -209,17 +210,10 @@ def _odometry(stamp, pose, quaternion):
 
 
 def _transform(parent, child, x, y, z, quaternion, stamp=None):
-    """Return a TransformStamped ``parent -> child``."""
-    transform = TransformStamped()
-    if stamp is not None:
-        transform.header.stamp = stamp
-    transform.header.frame_id = parent
-    transform.child_frame_id = child
-    transform.transform.translation.x = x
-    transform.transform.translation.y = y
-    transform.transform.translation.z = z
-    transform.transform.rotation = Quaternion(*quaternion)
-    return transform
+    """Return a TransformStamped ``parent -> child`` (its quaternion as given: stageros's)."""
+    header = Header(stamp=stamp or rospy.Time(), frame_id=parent)
+    return TransformStamped(header=header, child_frame_id=child,
+                            transform=Transform(Vector3(x, y, z), Quaternion(*quaternion)))
 
 
 if __name__ == '__main__':

@@ -25,7 +25,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 import unittest
 
 import numpy as np
@@ -38,12 +37,14 @@ from sensor_msgs.msg import LaserScan
 from std_srvs.srv import Empty
 from tf2_msgs.msg import TFMessage
 
+from lab3_0036465831.geometry import yaw_from_quaternion
 from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,  # noqa: E402
                               read_recording, script, step_number)
+from trajectory_harness import wait_until  # noqa: E402
 
 PACKAGE = 'lab3_0036465831'
 SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -54,22 +55,10 @@ SPEEDUP = 0.5
 DEADLINE = 400.0   # wall seconds a run may take on a loaded machine
 
 
-def yaw_of(orientation):
-    return 2.0 * math.atan2(orientation.z, orientation.w)
-
-
 def pose_of(msg):
     pose = msg.pose.pose
-    return (pose.position.x, pose.position.y, yaw_of(pose.orientation))
-
-
-def wait_until(condition, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return condition()
+    return (pose.position.x, pose.position.y,
+            yaw_from_quaternion(pose.orientation.z, pose.orientation.w))
 
 
 class ScriptedRun:

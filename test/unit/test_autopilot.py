@@ -93,3 +93,17 @@ def test_pure_pursuit_converges_onto_a_straight_line():
 def test_pure_pursuit_turns_on_the_spot_for_a_target_behind():
     follower = PurePursuit(np.array([[0.0, 0.0], [-5.0, 1.0]]), loop=False)
     assert follower.command(Pose2D(0.0, 0.0, 0.0)) == (0.0, pytest.approx(1.0))
+
+
+@pytest.mark.parametrize('budget', [15.0, 30.0])
+def test_a_budget_bounds_the_tour(package_world, budget):
+    full = plan_tour(package_world, package_world.robot.pose)
+    plan = plan_tour(package_world, package_world.robot.pose, budget=budget)
+    start = package_world.robot.pose
+    length = float(np.hypot(*np.diff(plan.path, axis=0).T).sum())
+    # Lattice points within half the budget; the last leg (back to the start) may exceed it.
+    assert 0 < len(plan.waypoints) < len(full.waypoints)
+    assert length < 2.5 * budget
+    assert plan.path[0] == pytest.approx(plan.path[-1])
+    assert np.all(np.hypot(plan.waypoints[:, 0] - start.x,
+                           plan.waypoints[:, 1] - start.y) <= budget / 2.0 + 0.1)
