@@ -32,6 +32,8 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.geometry import Pose2D, compose
 from lab3_0036465831.standins.fer.raycast import cast_scans
+from lab3_0036465831.standins.stage.sim import StageSimulation
+from lab3_0036465831.standins.stage.world import load_world
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import stage_testworld  # noqa: E402
@@ -111,6 +113,7 @@ class TestStageInterface(unittest.TestCase):
         cls.master_topics = dict(rosgraph.Master('/stage_interface_test').getTopicTypes())
         cls.publications = rosgraph.Master('/stage_interface_test').getSystemState()[0]
         cls.use_sim_time = rospy.get_param('/use_sim_time', None)
+        cls.stage = StageSimulation(load_world(cls.world_path))
 
     @classmethod
     def drive(cls, msg):
@@ -215,8 +218,12 @@ class TestStageInterface(unittest.TestCase):
                                      scan.angle_min, scan.angle_increment, len(scan.ranges),
                                      stage_testworld.wall_segments())
             error = np.abs(np.array(scan.ranges) - np.minimum(expected[0], scan.range_max))
-            # Stage's walk stops in the cell of the face, about a cell (here 0.05 m) off.
-            self.assertGreaterEqual(np.mean(error <= 2 * stage_testworld.PIXEL), 0.9)
+            # Stage's walk stops in the cell of the face, about a cell (here 0.05 m) off,
+            # more at a slant: near the faces, and the ranges Stage's walk gives.
+            self.assertGreaterEqual(np.mean(error <= 2 * stage_testworld.PIXEL), 0.75)
+            stage, _ = self.stage.scan(robot)
+            self.assertGreaterEqual(np.mean(np.array(scan.ranges, dtype=np.float32) == stage),
+                                    0.97)
             self.assertTrue(all(i == 1.0 for i in scan.intensities))  # a closed room
             compared += 1
         self.assertGreaterEqual(compared, 5)

@@ -45,13 +45,14 @@ def test_fer_without_ground_truth_or_points_has_no_share(fer_bag, tmp_path):
 
 def test_stage_points_are_taken_from_odom_to_the_world():
     ys = np.linspace(-3.0, 3.0, 50)
-    # The floor plan's west boundary (size 10 x 8 m at the origin) seen from odom, whose
-    # origin is the robot's start pose (-3.5, -1.0) in the world.
-    on_boundary = np.stack([np.full(50, -4.99 + 3.5), ys + 1.0, np.zeros(50)], axis=1)
+    # The floor plan's west boundary (size 10 x 8 m at the origin) seen from odom, which
+    # is Stage's world frame.
+    on_boundary = np.stack([np.full(50, -4.99), ys, np.zeros(50)], axis=1)
     assert map_quality.stage_share_on_walls(WORLD, on_boundary) == 1.0
-    # The boundary in world coordinates, taken as odom points, lies outside the world.
-    in_world = on_boundary[:, :2] + [-3.5, -1.0]
-    assert map_quality.stage_share_on_walls(WORLD, in_world) == 0.0
+    # The same boundary as odometry relative to the start pose (-3.5, -1.0) would give it
+    # lies off the walls.
+    from_start = on_boundary[:, :2] + [3.5, 1.0]
+    assert map_quality.stage_share_on_walls(WORLD, from_start) == 0.0
     assert map_quality.stage_share_on_walls(WORLD, on_boundary + [-3.0, 0.0, 0.0]) == 0.0
     assert map_quality.stage_share_on_walls(WORLD, np.zeros((0, 3))) is None
 
