@@ -344,7 +344,7 @@ def test_the_whole_fer_bag_maps_onto_its_floor_plan(tmp_path, capsys):
 
 def stage_truth(world_path, bag_path):
     """Return the true walls (world cells' faces) in the bag's odom frame, and the slack."""
-    from lab3_0036465831.standins.stage.sim import OccupancyGrid
+    from lab3_0036465831.standins.stage.grid import OccupancyGrid
     from lab3_0036465831.standins.stage.world import load_world
     world = load_world(world_path)
     grid = OccupancyGrid(world)
