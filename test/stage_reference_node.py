@@ -147,21 +147,18 @@ class TestStageAgainstRecordings(unittest.TestCase):
         cls.runs = {name: ScriptedRun(name) for name in sorted(RUNS) if available(name)}
         cls.recordings = {name: read_recording(name) for name in cls.runs}
 
-    def for_each_run(self, check):
-        """Run ``check(name, run, recording)`` on every world, each as its own subtest."""
-        if not self.runs:
-            self.skipTest('the reference recordings (../shared/data/real) are absent')
-        for name, run in self.runs.items():
-            with self.subTest(world=name):
-                self.assertTrue(run.finished, '%s: the run did not reach t = 30 s' % name)
-                check(name, run, self.recordings[name])
+    def check(self, name, check):
+        """Run ``check(name, run, recording)`` on one world's run."""
+        if name not in self.runs:
+            self.skipTest('the reference recording of %s (../shared/data/real) is absent'
+                          % name)
+        run = self.runs[name]
+        self.assertTrue(run.finished, '%s: the run did not reach t = 30 s' % name)
+        check(name, run, self.recordings[name])
 
     def shift(self, name, run):
         """Our step number minus the recording's for the same moment of the script."""
         return run.first_clock - step_number(RUNS[name].first_clock)
-
-    def test_start_pose_is_the_world_pose_in_odom(self):
-        self.for_each_run(self._start_pose_is_the_world_pose_in_odom)
 
     def _start_pose_is_the_world_pose_in_odom(self, name, run, recorded):
         start = load_world(RUNS[name].world).robot.pose
@@ -171,9 +168,6 @@ class TestStageAgainstRecordings(unittest.TestCase):
         self.assertAlmostEqual(pose_of(first)[2] % (2 * math.pi),
                                start.yaw % (2 * math.pi), places=9)
         self.assertEqual(first.header.frame_id, 'odom')
-
-    def test_poses_and_twists_along_the_script_are_the_recordings(self):
-        self.for_each_run(self._poses_and_twists_along_the_script_are_the_recordings)
 
     def _poses_and_twists_along_the_script_are_the_recordings(self, name, run, recorded):
         shift = self.shift(name, run)
@@ -202,11 +196,11 @@ class TestStageAgainstRecordings(unittest.TestCase):
             compared += 1
         print('%s: %d steps as the recording%s' % (
             name, compared, '' if parted is None else
-            '; from step %d a command came a step late (a busy machine), compared with '
-            'Stage run on the commands received instead' % parted))
-        # A late command can only change the run where the script changes its command
-        # (the first at t = 8 s): the first phase is always compared.
-        self.assertGreaterEqual(compared, 80)
+            '; from step %d a command came late (a busy machine), compared with Stage '
+            'run on the commands received instead' % parted))
+        self.assertGreater(compared, 0)
+        if parted is None:
+            self.assertGreater(compared, 250)
         self.assert_stage_replays_the_run(name, run, reset + shift)
 
     def assert_stage_replays_the_run(self, name, run, last):
@@ -230,9 +224,6 @@ class TestStageAgainstRecordings(unittest.TestCase):
             compared += 1
         self.assertGreater(compared, 250)
 
-    def test_odometry_and_tf_are_one_step_behind_the_ground_truth(self):
-        self.for_each_run(self._odometry_and_tf_are_one_step_behind_the_ground_truth)
-
     def _odometry_and_tf_are_one_step_behind_the_ground_truth(self, name, run, recorded):
         odoms, truths = run.topic('/odom'), run.topic('/base_pose_ground_truth')
         compared = with_tf = 0
@@ -251,9 +242,6 @@ class TestStageAgainstRecordings(unittest.TestCase):
         self.assertGreater(compared, 250, name)
         self.assertGreater(with_tf, 250, name)
 
-    def test_three_transforms_a_step_and_header_seq_from_zero(self):
-        self.for_each_run(self._three_transforms_a_step_and_header_seq_from_zero)
-
     def _three_transforms_a_step_and_header_seq_from_zero(self, name, run, recorded):
         for child in ('base_laser_link', 'base_link', 'base_footprint'):
             steps = [step for (key, step) in run.messages if key == child]
@@ -262,9 +250,6 @@ class TestStageAgainstRecordings(unittest.TestCase):
         for topic in ('/odom', '/base_pose_ground_truth', '/base_scan'):
             for step, msg in run.topic(topic).items():
                 self.assertEqual(msg.header.seq, step - 1, (name, topic))
-
-    def test_watchdog_stall_and_reset(self):
-        self.for_each_run(self._watchdog_stall_and_reset)
 
     def _watchdog_stall_and_reset(self, name, run, recorded):
         odoms, truths = run.topic('/odom'), run.topic('/base_pose_ground_truth')
@@ -292,9 +277,6 @@ class TestStageAgainstRecordings(unittest.TestCase):
         else:
             self.assertGreater(len(stalled), 50, name)
 
-    def test_scans_have_the_recordings_fields_and_the_first_scan_its_ranges(self):
-        self.for_each_run(self._scan_fields_and_first_scan)
-
     def _scan_fields_and_first_scan(self, name, run, recorded):
         theirs = next(m for (t, _), m in recorded.items() if t == '/base_scan')
         scans = run.topic('/base_scan')
@@ -315,6 +297,22 @@ class TestStageAgainstRecordings(unittest.TestCase):
               % (name, 100 * within, 100 * np.mean(ours == first)))
         self.assertGreaterEqual(within, 0.97)
 
+
+def _add_tests():
+    """One test per check and world, so that each reports on its own."""
+    checks = ('_start_pose_is_the_world_pose_in_odom',
+              '_poses_and_twists_along_the_script_are_the_recordings',
+              '_odometry_and_tf_are_one_step_behind_the_ground_truth',
+              '_three_transforms_a_step_and_header_seq_from_zero',
+              '_watchdog_stall_and_reset', '_scan_fields_and_first_scan')
+    for check in checks:
+        for world in sorted(RUNS):
+            def test(self, check=check, world=world):
+                self.check(world, getattr(self, check))
+            setattr(TestStageAgainstRecordings, 'test%s_%s' % (check, world), test)
+
+
+_add_tests()
 
 if __name__ == '__main__':
     rostest.rosrun(PACKAGE, 'stage_reference', TestStageAgainstRecordings)

@@ -49,9 +49,9 @@ def test_stage_points_are_taken_from_odom_to_the_world():
     # is Stage's world frame.
     on_boundary = np.stack([np.full(50, -4.99), ys, np.zeros(50)], axis=1)
     assert map_quality.stage_share_on_walls(WORLD, on_boundary) == 1.0
-    # The same boundary as odometry relative to the start pose (-3.5, -1.0) would give it
-    # lies off the walls.
-    from_start = on_boundary[:, :2] + [3.5, 1.0]
+    # The same boundary as odometry relative to the start (-3.5, -1.0) would have it, in
+    # x, lies off the walls.
+    from_start = on_boundary[:, :2] + [3.5, 0.0]
     assert map_quality.stage_share_on_walls(WORLD, from_start) == 0.0
     assert map_quality.stage_share_on_walls(WORLD, on_boundary + [-3.0, 0.0, 0.0]) == 0.0
     assert map_quality.stage_share_on_walls(WORLD, np.zeros((0, 3))) is None
