@@ -5,18 +5,16 @@ The test subscribes to the bag's topics, then plays the bag from 20 s (across th
 the still start) at twice real time. After 2 s of bag time it creates a tf2 listener, a
 late joiner: only a re-latched /tf_static can give it base_link -> laser. It then checks
 the scans' frame, beam count and rate in bag time, and places scans in map with tf2 at
-their stamps (0.2 s timeout, as Task 4 c) does): the points must lie on the floor plan.
+their stamps: the points must lie on the floor plan. The test's own lookups wait up to 2 s
+of sim time (the 0.2 s of Task 4 c) is the nodes' rule; the test's listener may lag on a
+busy machine).
 """
 import math
-import os
-import subprocess
 import threading
-import time
 import unittest
 
 import numpy as np
 import rosbag
-import rospkg
 import rospy
 import rostest
 import tf2_ros
@@ -24,19 +22,14 @@ from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.standins.fer import floorplan
+from lab3_testing import bags, paths
+from lab3_testing.waiting import wait_for
 
-PACKAGE = 'lab3_0036465831'
 PLAY_FROM = 20.0
 PLAY_FOR = 16.0
 RATE = 2.0
-
-
-def _wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, what))
-        time.sleep(0.02)
+PLACED = 20
+LOOKUP_TIMEOUT = rospy.Duration(2.0)  # sim time
 
 
 class TestFerBagPlayback(unittest.TestCase):
@@ -45,10 +38,7 @@ class TestFerBagPlayback(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node('fer_bag_play_test')
-        cls.bag_path = os.path.join(rospkg.RosPack().get_path(PACKAGE), 'data',
-                                    'fer-bc-ground-floor.bag')
-        if not os.path.isfile(cls.bag_path):
-            raise AssertionError('%s is missing: run make data' % cls.bag_path)
+        cls.bag_path = paths.fer_bag()
         with rosbag.Bag(cls.bag_path) as bag:
             cls.bag_start = bag.get_start_time()
             cls.static = next(bag.read_messages(topics=['/tf_static']))[1].transforms[0]
@@ -59,31 +49,31 @@ class TestFerBagPlayback(unittest.TestCase):
                                             queue_size=None),
                            rospy.Subscriber('/tf', TFMessage, lambda _: None),
                            rospy.Subscriber('/tf_static', TFMessage, lambda _: None)]
-        cls.player = subprocess.Popen(
-            ['rosbag', 'play', '--clock', '--quiet', '--wait-for-subscribers',
-             '--start', str(PLAY_FROM), '--duration', str(PLAY_FOR), '--rate', str(RATE),
-             cls.bag_path], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
-        _wait_for(lambda: rospy.get_time() > cls.bag_start + PLAY_FROM + 2.0, 30,
-                  'the bag clock to pass %.0f s' % (PLAY_FROM + 2.0))
+        cls.player = bags.player(cls.bag_path, '--start', str(PLAY_FROM), '--duration',
+                                 str(PLAY_FOR), '--rate', str(RATE))
+        wait_for(lambda: rospy.get_time() > cls.bag_start + PLAY_FROM + 2.0,
+                 'the bag clock to pass %.0f s' % (PLAY_FROM + 2.0))
         cls.buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30))
         cls.listener = tf2_ros.TransformListener(cls.buffer)
         cls.placed = []
-        cls.laser_poses = []
-        deadline = time.monotonic() + 20.0
-        while len(cls.placed) < 20 and time.monotonic() < deadline:
-            with cls.lock:
-                pending = [s for s in cls.scans
-                           if s.header.stamp.to_sec() > cls.bag_start + PLAY_FROM + 3.0]
-            for scan in pending[len(cls.placed):len(cls.placed) + 1]:
-                try:
-                    transform = cls.buffer.lookup_transform('map', scan.header.frame_id,
-                                                            scan.header.stamp,
-                                                            rospy.Duration(0.2))
-                except tf2_ros.TransformException as err:
-                    raise AssertionError('tf2 lookup map <- laser failed: %s' % err)
-                cls.placed.append((scan, transform))
-            time.sleep(0.01)
-        cls.player.wait(timeout=30)
+        wait_for(cls._place_next, '%d scans placed by tf2' % PLACED)
+        if cls.player.wait(60.0) is None:
+            raise AssertionError('rosbag play did not end: ' + cls.player.describe())
+
+    @classmethod
+    def _place_next(cls):
+        """Place the next scan stamped after the listener joined; return whether all are."""
+        with cls.lock:
+            pending = [s for s in cls.scans
+                       if s.header.stamp.to_sec() > cls.bag_start + PLAY_FROM + 3.0]
+        for scan in pending[len(cls.placed):len(cls.placed) + 1]:
+            try:
+                transform = cls.buffer.lookup_transform('map', scan.header.frame_id,
+                                                        scan.header.stamp, LOOKUP_TIMEOUT)
+            except tf2_ros.TransformException as err:
+                raise AssertionError('tf2 lookup map <- laser failed: %s' % err)
+            cls.placed.append((scan, transform))
+        return len(cls.placed) >= PLACED
 
     @classmethod
     def _on_scan(cls, scan):
@@ -92,9 +82,7 @@ class TestFerBagPlayback(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        if cls.player.poll() is None:
-            cls.player.terminate()
-            cls.player.wait(timeout=10)
+        cls.player.stop()
 
     def test_late_listener_gets_the_latched_static_transform(self):
         mount = self.buffer.lookup_transform('base_link', 'laser', rospy.Time(0),
@@ -116,7 +104,7 @@ class TestFerBagPlayback(unittest.TestCase):
                             for s in scans))
 
     def test_scans_placed_by_tf2_lie_on_the_walls(self):
-        self.assertEqual(len(self.placed), 20, 'too few scans placed in map')
+        self.assertEqual(len(self.placed), PLACED, 'too few scans placed in map')
         plan = floorplan.load_floorplan(self.bag_path)
         points = []
         for scan, transform in self.placed:
@@ -133,4 +121,4 @@ class TestFerBagPlayback(unittest.TestCase):
 
 
 if __name__ == '__main__':
-    rostest.rosrun(PACKAGE, 'fer_bag_play', TestFerBagPlayback)
+    rostest.rosrun(paths.PACKAGE, 'fer_bag_play', TestFerBagPlayback)

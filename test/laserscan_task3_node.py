@@ -12,9 +12,7 @@ rule of RViz's LaserScan display) makes.
 import math
 import os
 import shutil
-import sys
 import tempfile
-import time
 import unittest
 
 import numpy as np
@@ -22,8 +20,11 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import laserscan_testing as lt  # noqa: E402
+from lab3_testing import bags, graph, references, scenarios
+from lab3_testing.collectors import Collector
+from lab3_testing.paths import PACKAGE
+from lab3_testing.processes import TRACEBACK, NodeUnderTest
+from lab3_testing.waiting import wait_for
 
 
 class TestTask3Node(unittest.TestCase):
@@ -33,19 +34,19 @@ class TestTask3Node(unittest.TestCase):
     def setUpClass(cls):
         cls.directory = tempfile.mkdtemp(prefix='laserscan_task3_')
         cls.bag_path = os.path.join(cls.directory, 'scans.bag')
-        lt.write_bag(cls.bag_path, [], [], lt.awkward_scans())
-        cls.scans = lt.read_scans(cls.bag_path)
-        cls.collector = lt.MarkerCollector('/points')
-        cls.node = lt.NodeUnderTest('laserscan_to_points_task3.py', 'task3_under_test',
-                                    ['scan:=/scan_front'])
-        lt.wait_for(lambda: lt.subscribed(cls.node.name, ['/scan_front']), 20,
-                    'the node to subscribe to /scan_front')
-        lt.wait_for(cls.collector.connected, 20, 'the node to publish /points')
-        lt.play(cls.bag_path)
-        lt.wait_for(lambda: len(cls.collector.markers()) >= len(cls.scans), 20,
-                    'one marker per scan')
-        time.sleep(0.5)  # wall clock: let late extra markers (a defect) arrive too
-        cls.markers = cls.collector.markers()
+        bags.write_bag(cls.bag_path, scans=scenarios.awkward_scans())
+        cls.scans = bags.read_scans(cls.bag_path)
+        cls.collector = Collector('/points', Marker)
+        cls.node = NodeUnderTest('laserscan_to_points_task3.py', 'task3_under_test',
+                                 remaps={'scan': '/scan_front'})
+        graph.wait_for_subscriptions([cls.node.name], ['/scan_front'])
+        wait_for(cls.collector.connected, 'the node to publish /points')
+        bags.play(cls.bag_path)
+        # The node answers scans in order: once the last scan's marker is here, every
+        # marker of the earlier scans (and any extra one, a defect) is here too.
+        last = cls.scans[-1].header.stamp
+        wait_for(lambda: last in cls.collector.stamps(), 'the marker of the last scan')
+        cls.markers = cls.collector.messages()
 
     @classmethod
     def tearDownClass(cls):
@@ -67,8 +68,8 @@ class TestTask3Node(unittest.TestCase):
 
     def test_points_equal_an_independent_projection(self):
         for index, (marker, scan) in enumerate(zip(self.markers, self.scans)):
-            expected = lt.reference_projection(scan)
-            got = lt.marker_xy(marker)
+            expected = references.reference_projection(scan)
+            got = references.marker_xy(marker)
             self.assertEqual(got.shape, expected.shape, 'scan %d' % index)
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9,
                                        err_msg='scan %d' % index)
@@ -80,12 +81,12 @@ class TestTask3Node(unittest.TestCase):
             if not (math.isfinite(scan.angle_min) and math.isfinite(scan.angle_increment)):
                 self.assertEqual(len(marker.points), 0, 'scan %d' % index)
                 continue
-            drawn = lt.laser_geometry_projection(scan)
+            drawn = references.laser_geometry_projection(scan)
             if scan.range_min == 0.0:
                 # laser_geometry keeps r == 0 when range_min is 0 (a point on the laser);
                 # the assignment drops no-return zeros (Task 4 c)).
                 drawn = drawn[np.hypot(drawn[:, 0], drawn[:, 1]) > 0.0]
-            got = lt.marker_xy(marker)
+            got = references.marker_xy(marker)
             self.assertEqual(got.shape, drawn.shape, 'scan %d' % index)
             np.testing.assert_allclose(got, drawn, rtol=0, atol=1e-5,
                                        err_msg='scan %d' % index)
@@ -95,10 +96,10 @@ class TestTask3Node(unittest.TestCase):
     def test_node_survives_every_scan(self):
         self.assertTrue(self.node.alive(), 'the node died; stderr:\n%s'
                         % self.node.stderr_text())
-        self.assertNotIn('Traceback', self.node.stderr_text())
-        self.assertNotIn('Traceback', '\n'.join(self.node.stdout_lines()))
+        self.assertNotIn(TRACEBACK, self.node.stderr_text())
+        self.assertNotIn(TRACEBACK, self.node.stdout_text())
 
 
 if __name__ == '__main__':
     rospy.init_node('laserscan_task3_test')
-    rostest.rosrun(lt.PACKAGE, 'laserscan_task3', TestTask3Node)
+    rostest.rosrun(PACKAGE, 'laserscan_task3', TestTask3Node)

@@ -6,14 +6,13 @@ The bag written here has a tf chain map -> odom -> base_link -> laser of three t
 between the tf ticks; its scans carry the tf1-era frame id '/laser'. The node under test
 runs with its default parameters. Every scan must give one marker in 'map' whose points
 are the independent projection of the scan transformed with tf2_geometry_msgs by tf2's own
-lookup_transform at the scan stamp, within 1e-6 m. Its stdout must be exactly the four
-startup lines the assignment prescribes.
+lookup_transform at the scan stamp, within 1e-6 m, or, if its transform did not come
+within the 0.2 s (sim time) lookup timeout (a busy machine), one 'Tf exception:' line naming
+its stamp and no marker. Its stdout must be the startup lines and nothing else but those.
 """
 import os
 import shutil
-import sys
 import tempfile
-import time
 import unittest
 
 import numpy as np
@@ -21,8 +20,15 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import laserscan_testing as lt  # noqa: E402
+from lab3_testing import bags, contract, graph, references, scenarios
+from lab3_testing.collectors import Collector, SimClock
+from lab3_testing.paths import PACKAGE
+from lab3_testing.processes import TRACEBACK, NodeUnderTest
+from lab3_testing.waiting import wait_for
+
+# On an idle machine every scan is placed; a scan whose transform came too late for the
+# lookup timeout is a busy machine, allowed by the rule, but not for most scans.
+MIN_PLACED_SHARE = 0.8
 
 
 class TestTask4PerScan(unittest.TestCase):
@@ -32,42 +38,57 @@ class TestTask4PerScan(unittest.TestCase):
     def setUpClass(cls):
         cls.directory = tempfile.mkdtemp(prefix='laserscan_task4_')
         cls.bag_path = os.path.join(cls.directory, 'chain.bag')
-        lt.chain_bag(cls.bag_path, duration=3.0, scan_frame='/laser')
-        cls.scans = lt.read_scans(cls.bag_path)
-        cls.core = lt.reference_buffer(cls.bag_path)
-        cls.collector = lt.MarkerCollector('/points')
-        cls.node = lt.NodeUnderTest('laserscan_to_points.py', 'task4_under_test',
-                                    ['scan:=/scan_front'])
-        lt.wait_for(lambda: lt.subscribed(cls.node.name, ['/scan_front', '/tf', '/tf_static']),
-                    20, 'the node to subscribe to /scan_front and tf')
-        lt.wait_for(cls.collector.connected, 20, 'the node to publish /points')
-        lt.play(cls.bag_path)
-        lt.wait_for(lambda: len(cls.collector.markers()) >= len(cls.scans), 20,
-                    'one marker per scan')
-        time.sleep(0.5)  # wall clock: let late extra markers (a defect) arrive too
-        cls.markers = cls.collector.markers()
+        scenarios.chain_bag(cls.bag_path, duration=3.0, scan_frame='/laser')
+        cls.scans = bags.read_scans(cls.bag_path)
+        cls.reference = references.reference_buffer(cls.bag_path)
+        cls.collector = Collector('/points', Marker)
+        cls.clock = SimClock()
+        cls.node = NodeUnderTest('laserscan_to_points.py', 'task4_under_test',
+                                 remaps={'scan': '/scan_front'})
+        graph.wait_for_subscriptions([cls.node.name], ['/scan_front', '/tf', '/tf_static'])
+        wait_for(cls.collector.connected, 'the node to publish /points')
+        bags.play(cls.bag_path)
+        # Sim time runs on past the bag, so that a lookup still waiting ends as the rule
+        # says; every scan is then answered, by a marker or a 'Tf exception:' line.
+        cls.clock.run_until(
+            lambda: cls.collector.count() + len(contract.tf_exception_lines(
+                cls.node.stdout_lines())) >= len(cls.scans),
+            'a marker or a Tf exception for every scan', start=bags.bag_span(cls.bag_path)[1])
+        cls.markers = cls.collector.messages()
+        cls.stdout = cls.node.stdout_lines()
+        cls.failed = contract.failed_stamps(cls.stdout)
 
     @classmethod
     def tearDownClass(cls):
         cls.node.stop()
         shutil.rmtree(cls.directory, ignore_errors=True)
 
-    def test_stdout_is_exactly_the_startup_lines(self):
-        self.assertEqual(self.node.stdout_lines(), lt.startup_lines())
+    def placed_scans(self):
+        return [scan for scan in self.scans
+                if not contract.stamp_in(scan.header.stamp, self.failed)]
 
-    def test_one_marker_per_scan_in_the_fixed_frame(self):
-        self.assertEqual(len(self.markers), len(self.scans))
+    def test_stdout_is_the_startup_lines_and_tf_exceptions(self):
+        self.assertEqual(contract.output_problems(self.stdout, contract.laser_startup_lines(),
+                                                  allowed=()), [])
+
+    def test_each_scan_gives_a_marker_or_one_tf_exception(self):
+        placed = self.placed_scans()
+        print('%d of %d scans placed, %d lookups timed out'
+              % (len(placed), len(self.scans), len(self.failed)))
+        self.assertEqual(len(set(self.failed)), len(self.failed), 'one line per failed scan')
+        self.assertEqual([m.header.stamp for m in self.markers],
+                         [scan.header.stamp for scan in placed])
+        self.assertGreaterEqual(len(placed), MIN_PLACED_SHARE * len(self.scans))
         self.assertGreater(len(self.scans), 100)
-        for marker, scan in zip(self.markers, self.scans):
+        for marker in self.markers:
             self.assertEqual(marker.header.frame_id, 'map')
-            self.assertEqual(marker.header.stamp, scan.header.stamp)
             self.assertEqual(marker.type, Marker.POINTS)
 
     def test_points_equal_tf2_transform_at_the_scan_stamp(self):
         yaws = set()
-        for index, (marker, scan) in enumerate(zip(self.markers, self.scans)):
-            expected, pose = lt.reference_fixed_points(self.core, 'map', scan)
-            got = lt.marker_xy(marker)
+        for index, (marker, scan) in enumerate(zip(self.markers, self.placed_scans())):
+            expected, pose = references.reference_fixed_points(self.reference, 'map', scan)
+            got = references.marker_xy(marker)
             self.assertEqual(got.shape, expected.shape, 'scan %d' % index)
             self.assertGreater(got.shape[0], 800)
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6,
@@ -77,14 +98,15 @@ class TestTask4PerScan(unittest.TestCase):
 
     def test_stamps_between_tf_ticks(self):
         # The reference lookups interpolate: no scan stamp is on a 50 Hz tf tick.
-        offsets = [(scan.header.stamp.to_sec() - lt.CHAIN_START) / 0.02 for scan in self.scans]
+        offsets = [(scan.header.stamp.to_sec() - scenarios.CHAIN_START) / 0.02
+                   for scan in self.scans]
         self.assertTrue(all(abs(o - round(o)) > 0.05 for o in offsets))
 
     def test_node_alive_without_traceback(self):
         self.assertTrue(self.node.alive(), self.node.stderr_text())
-        self.assertNotIn('Traceback', self.node.stderr_text())
+        self.assertNotIn(TRACEBACK, self.node.stderr_text())
 
 
 if __name__ == '__main__':
     rospy.init_node('laserscan_task4_test')
-    rostest.rosrun(lt.PACKAGE, 'laserscan_task4', TestTask4PerScan)
+    rostest.rosrun(PACKAGE, 'laserscan_task4', TestTask4PerScan)

@@ -8,22 +8,21 @@ and a ~world parameter naming another world (the argument wins). A bad option en
 simulator with one line and a non-zero status.
 """
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 
 import rospy
 import rostest
 from sensor_msgs.msg import LaserScan
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import stage_testworld  # noqa: E402
+from lab3_testing import paths, stage_world
+from lab3_testing.collectors import Collector
+from lab3_testing.processes import TRACEBACK, ChildProcess
+from lab3_testing.waiting import wait_for
 
-SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                         'scripts', 'stage_sim.py')
+SIMULATOR = paths.script('stage_sim.py')
 
 
 class TestWorldArgument(unittest.TestCase):
@@ -33,32 +32,24 @@ class TestWorldArgument(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('robustness_stage_world_arg_test')
         cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_stage_arg_')
-        cls.world_path = stage_testworld.write_test_world(cls.workdir.name, samples=271)
+        cls.world_path = stage_world.write_test_world(cls.workdir.name, samples=271)
         other = os.path.join(cls.workdir.name, 'other')
         os.mkdir(other)
-        cls.other_world = stage_testworld.write_test_world(other, range_max=4.0, samples=91)
-        cls.scans = []
-        cls.subscriber = rospy.Subscriber('base_scan', LaserScan, cls.scans.append)
-        cls.sim = subprocess.Popen(
-            [sys.executable, SIMULATOR, '-g', cls.world_path, '_world:=%s' % cls.other_world,
-             '_speedup:=5'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 30.0
-        while not cls.scans and time.monotonic() < deadline and cls.sim.poll() is None:
-            time.sleep(0.1)
+        cls.other_world = stage_world.write_test_world(other, range_max=4.0, samples=91)
+        cls.scans = Collector('base_scan', LaserScan)
+        cls.sim = ChildProcess([sys.executable, SIMULATOR, '-g', cls.world_path,
+                                '_world:=%s' % cls.other_world, '_speedup:=5'])
+        wait_for(lambda: cls.scans.count() or not cls.sim.alive(),
+                 'a scan from stage_sim.py')
 
     @classmethod
     def tearDownClass(cls):
-        cls.sim.send_signal(signal.SIGINT)
-        try:
-            cls.sim.wait(10.0)
-        except subprocess.TimeoutExpired:
-            cls.sim.kill()
+        cls.sim.stop()
         cls.workdir.cleanup()
 
     def test_the_argument_world_is_simulated(self):
-        self.assertTrue(self.scans, 'no scan from stage_sim.py within 30 s (exit status %r)'
-                        % self.sim.poll())
-        scan = self.scans[0]
+        self.assertTrue(self.scans.count(), 'no scan from stage_sim.py:\n' + self.sim.describe())
+        scan = self.scans.messages()[0]
         self.assertEqual(len(scan.ranges), 271)
         self.assertAlmostEqual(scan.range_max, 8.0)
 
@@ -69,8 +60,8 @@ class TestWorldArgument(unittest.TestCase):
                                 universal_newlines=True)
         self.assertNotEqual(result.returncode, 0)
         self.assertIn('unknown option --bogus', result.stderr)
-        self.assertNotIn('Traceback', result.stderr)
+        self.assertNotIn(TRACEBACK, result.stderr)
 
 
 if __name__ == '__main__':
-    rostest.rosrun('lab3_0036465831', 'robustness_stage_world_arg', TestWorldArgument)
+    rostest.rosrun(paths.PACKAGE, 'robustness_stage_world_arg', TestWorldArgument)

@@ -14,7 +14,6 @@ import math
 import os
 import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -28,13 +27,14 @@ from visualization_msgs.msg import Marker
 
 from lab3_0036465831.standins.stage.world import Pose2D
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import stage_testworld  # noqa: E402
+from lab3_testing import stage_world as stage_testworld
 
 PACKAGE = 'lab3_0036465831'
 DURATION = 25.0   # sim seconds of driving
 SPEEDUP = 3.0
 ON_WALL = 0.05    # metres
+# The run's end is the autopilot's (sim time); the wall clock only bounds a hung run.
+LAUNCH_DEADLINE = 240.0
 
 
 class Latest:
@@ -80,7 +80,7 @@ class TestStageMapping(unittest.TestCase):
             launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL)
             try:
-                cls.returncode = launch.wait(DURATION / SPEEDUP + 40.0)
+                cls.returncode = launch.wait(LAUNCH_DEADLINE)
             except subprocess.TimeoutExpired:
                 launch.send_signal(signal.SIGINT)
                 launch.wait(20.0)
@@ -97,6 +97,7 @@ class TestStageMapping(unittest.TestCase):
     def test_run_ends_by_itself_when_the_autopilot_is_done(self):
         self.assertIsNotNone(self.returncode, 'roslaunch did not end:\n' + self.log[-3000:])
         self.assertIn('autopilot: done after', self.log)
+        self.assertNotIn('Traceback', self.log, 'shutting down must be quiet')
 
     def test_trajectory_is_in_odom_and_clear_of_the_walls(self):
         marker = self.trajectory.message

@@ -12,8 +12,12 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-import trajectory_harness as harness
-from bagfixtures_trajectory import DirectScenario
+from lab3_testing import contract, references
+from lab3_testing.collectors import Collector
+from lab3_testing.paths import PACKAGE
+from lab3_testing.processes import roslaunch
+from lab3_testing.scenarios import DirectScenario
+from lab3_testing.waiting import wait_for
 
 TOLERANCE = 1e-9
 RESTARTS = 2
@@ -26,18 +30,19 @@ class TestTrajectoryLaunchLoop(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('trajectory_launch_test')
         cls.scenario = DirectScenario()
-        cls.reference = cls.scenario.reference()
         cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_trajectory_')
         bag_path = os.path.join(cls.workdir.name, 'direct.bag')
         cls.scenario.write(bag_path)
-        cls.markers = harness.Recorder('robot_positions', Marker)
-        cls.launch = harness.CapturedProcess(
-            ['roslaunch', harness.PACKAGE, 'trajectory.launch', 'bag:=%s' % bag_path,
-             'start:=0', 'loop:=true'])
+        cls.reference = references.reference_buffer(bag_path)
+        cls.markers = Collector('robot_positions', Marker)
+        cls.launch = roslaunch('trajectory.launch', 'bag:=%s' % bag_path, 'start:=0',
+                               'loop:=true')
         try:
-            cls.restarted = harness.wait_until(
-                lambda: cls.launch.stdout().count(harness.JUMP_LINE) >= RESTARTS, 60.0)
-            harness.wait_until(lambda: False, 0.5)
+            # RESTARTS restarts printed and their trajectories begun: the loops between
+            # them are complete.
+            wait_for(lambda: cls.launch.stdout_lines().count(contract.TRAJECTORY_RESTART)
+                     >= RESTARTS and len(contract.split_at_restarts(cls.markers.messages()))
+                     >= RESTARTS + 1, '%d restarts of the trajectory' % RESTARTS)
             cls.use_sim_time = rospy.get_param('/use_sim_time', None)
             cls.alive = cls.launch.alive()
         finally:
@@ -47,36 +52,36 @@ class TestTrajectoryLaunchLoop(unittest.TestCase):
         self.assertIs(self.use_sim_time, True)
 
     def test_prints_startup_lines_then_restarts_on_every_loop(self):
-        lines = self.launch.stdout()
-        self.assertTrue(self.restarted, self.launch.describe())
-        startup = harness.startup_lines('map', 'base_link')
+        lines = self.launch.stdout_lines()
+        startup = contract.trajectory_startup_lines('map', 'base_link')
         first = lines.index(startup[0])
         self.assertEqual(lines[first:first + 3], startup)
         self.assertTrue(self.alive, self.launch.describe())
 
     def test_trajectory_starts_over_on_every_loop_and_follows_tf2(self):
-        runs = harness.split_at_restarts(self.markers.messages())
+        runs = contract.split_at_restarts(self.markers.messages())
         self.assertGreaterEqual(len(runs), RESTARTS + 1)
         for run in runs[1:]:
             self.assertEqual(len(run[0].points), 1)
             self.assertLess(run[0].header.stamp, self.scenario.at(self.scenario.MOVE_START))
         for run in runs:
             for marker in run:
-                self.assertEqual(marker.type, harness.LINE_STRIP)
+                self.assertEqual(marker.type, Marker.LINE_STRIP)
                 self.assertEqual(marker.header.frame_id, 'map')
-                expected = self.reference.lookup_transform('map', 'base_link',
-                                                           marker.header.stamp)
-                for actual, wanted in zip(harness.xyz(marker.points[-1]),
-                                          harness.xyz(expected.transform.translation)):
+                expected = references.position(self.reference, 'map', 'base_link',
+                                               marker.header.stamp)
+                for actual, wanted in zip(references.xyz(marker.points[-1]), expected):
                     self.assertAlmostEqual(actual, wanted, delta=TOLERANCE)
+        seconds = self.scenario.MOVE_END - self.scenario.MOVE_START
+        least, most = contract.timer_tick_bounds(seconds)
         for run in runs[1:-1]:  # complete loops: the whole drive, one point at each rest
             stamps = [marker.header.stamp for marker in run]
             moving = [s for s in stamps if self.scenario.at(self.scenario.MOVE_START) < s
                       < self.scenario.at(self.scenario.MOVE_END)]
-            rate = len(moving) / (self.scenario.MOVE_END - self.scenario.MOVE_START)
-            self.assertGreaterEqual(rate, 24.0)
-            self.assertLessEqual(rate, 31.0)
+            print('points per second of motion: %.1f' % (len(moving) / seconds))
+            self.assertGreaterEqual(len(moving), least)
+            self.assertLessEqual(len(moving), most)
 
 
 if __name__ == '__main__':
-    rostest.rosrun('lab3_0036465831', 'trajectory_launch', TestTrajectoryLaunchLoop)
+    rostest.rosrun(PACKAGE, 'trajectory_launch', TestTrajectoryLaunchLoop)

@@ -1,0 +1,130 @@
+"""The messages of a topic, in arrival order, and a /clock that the test itself drives."""
+import struct
+import threading
+import time
+
+import rospy
+from rosgraph_msgs.msg import Clock
+
+from lab3_testing.waiting import DEFAULT_TIMEOUT
+
+
+class Collector:
+    """Every message received on a topic, kept in arrival order (no queue drops)."""
+
+    def __init__(self, topic, message_class):
+        """Subscribe to ``topic`` with an unbounded queue."""
+        self._lock = threading.Lock()
+        self._messages = []
+        self.subscriber = rospy.Subscriber(topic, message_class, self._callback,
+                                           queue_size=None, buff_size=1 << 26)
+
+    def _callback(self, message):
+        with self._lock:
+            self._messages.append(message)
+
+    def messages(self):
+        """Return a copy of the list of messages received so far."""
+        with self._lock:
+            return list(self._messages)
+
+    def count(self):
+        """Return how many messages came so far."""
+        with self._lock:
+            return len(self._messages)
+
+    def last(self):
+        """Return the last message received (None before any)."""
+        with self._lock:
+            return self._messages[-1] if self._messages else None
+
+    def stamps(self):
+        """Return the header stamps of the messages so far."""
+        return [message.header.stamp for message in self.messages()]
+
+    def clear(self):
+        """Forget the messages received so far."""
+        with self._lock:
+            self._messages = []
+
+    def connected(self):
+        """Return whether some publisher is connected."""
+        return self.subscriber.get_num_connections() > 0
+
+    def unregister(self):
+        """Stop receiving."""
+        self.subscriber.unregister()
+
+
+class RawCollector(Collector):
+    """Messages kept serialised (rospy.AnyMsg), with header stamps read from the bytes: a
+    collector that does not compete for the CPU with a node publishing megabyte maps."""
+
+    def __init__(self, topic, message_class):
+        """Subscribe to ``topic``; ``message_class`` (with a Header first) decodes."""
+        self.message_class = message_class
+        super().__init__(topic, rospy.AnyMsg)
+
+    def _callback(self, message):
+        with self._lock:
+            self._messages.append(bytes(message._buff))
+
+    def stamps(self):
+        """Return the header stamps of the messages received so far."""
+        with self._lock:
+            raw = list(self._messages)
+        # Header: uint32 seq, then the stamp as uint32 secs, uint32 nsecs.
+        return [rospy.Time(*struct.unpack_from('<II', buff, 4)) for buff in raw]
+
+    def messages(self):
+        """Return every message so far, deserialised."""
+        with self._lock:
+            raw = list(self._messages)
+        return [self.message_class().deserialize(buff) for buff in raw]
+
+    def last(self):
+        """Return the last message received, deserialised (None before any)."""
+        with self._lock:
+            buff = self._messages[-1] if self._messages else None
+        return None if buff is None else self.message_class().deserialize(buff)
+
+
+class SimClock:
+    """A /clock the test publishes once a bag has played: sim time that goes on.
+
+    After ``rosbag play`` ends, sim time stands still, and a node waiting in a lookup with
+    a sim-time timeout waits for good. Letting the clock run on, in small steps, lets
+    every such lookup end the way the assignment's rule says (a 'Tf exception:' line),
+    and lets a timer tick on the last transforms. It never runs backwards from ``start``.
+    """
+
+    def __init__(self):
+        """Advertise /clock."""
+        self.publisher = rospy.Publisher('/clock', Clock, queue_size=100)
+        self.run_on = 0.0  # sim seconds published past the starts, over every run
+
+    def seconds_run_on(self):
+        """Return the sim seconds this clock has run on past its starts, in all."""
+        return self.run_on
+
+    def run_until(self, condition, what, start, step=0.02, interval=0.01,
+                  timeout=DEFAULT_TIMEOUT):
+        """Publish start, start + step, ... every ``interval`` wall s until ``condition()``.
+
+        Returns:
+            The condition's value, or raises AssertionError naming ``what`` at the deadline.
+        """
+        now = rospy.Time(start.secs, start.nsecs) if hasattr(start, 'secs') \
+            else rospy.Time.from_sec(start)
+        deadline = time.monotonic() + timeout
+        while True:
+            value = condition()
+            if value:
+                return value
+            if time.monotonic() > deadline:
+                raise AssertionError('timed out after %.0f s (sim time run on to %.2f s) '
+                                     'waiting for %s' % (timeout, now.to_sec(), what))
+            self.publisher.publish(Clock(clock=now))
+            now += rospy.Duration.from_sec(step)
+            self.run_on += step
+            time.sleep(interval)

@@ -1,0 +1,175 @@
+"""A node, or roslaunch, under test as a child process whose output the test reads.
+
+The child runs in a session of its own, so stopping it reaches everything it started
+(roslaunch's nodes) the way Ctrl-C in a terminal does. Its stdout and stderr go to files,
+not pipes: the child never blocks on a full pipe, and no reader thread competes with the
+test for the CPU.
+"""
+import atexit
+import ctypes
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+
+from lab3_testing import paths
+
+TRACEBACK = 'Traceback (most recent call last)'
+_PR_SET_PDEATHSIG = 1
+# Every child still to stop: a test that fails in its set-up (its tearDown never runs)
+# leaves no node behind.
+_RUNNING = []
+
+
+def _interrupt_when_the_test_dies():
+    """In the child: get SIGINT when the test process dies, however it dies."""
+    try:
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGINT)
+    except OSError:
+        pass  # not Linux: atexit still stops the children of a test that ends normally
+
+
+@atexit.register
+def stop_all():
+    """Stop every child still running (at the test process's exit)."""
+    for child in list(_RUNNING):
+        child.stop(timeout=10.0)
+
+
+class ChildProcess:
+    """A command run in its own session; stdout and stderr kept."""
+
+    def __init__(self, command, env=None):
+        """Start ``command`` (a list) with stdin closed."""
+        self.command = [str(part) for part in command]
+        self._directory = tempfile.mkdtemp(prefix='lab3_child_')
+        self._stdout_path = os.path.join(self._directory, 'stdout.txt')
+        self._stderr_path = os.path.join(self._directory, 'stderr.txt')
+        self._final = None  # (stdout, stderr) once stopped
+        with open(self._stdout_path, 'wb') as stdout, open(self._stderr_path, 'wb') as stderr:
+            self.process = subprocess.Popen(self.command, stdin=subprocess.DEVNULL,
+                                            stdout=stdout, stderr=stderr, env=env,
+                                            start_new_session=True,
+                                            preexec_fn=_interrupt_when_the_test_dies)
+        _RUNNING.append(self)
+
+    @property
+    def pid(self):
+        """The child's process id."""
+        return self.process.pid
+
+    def _read(self, path):
+        with open(path, 'rb') as stream:
+            return stream.read().decode('utf-8', 'replace')
+
+    def stdout_text(self):
+        """Return what the child printed on stdout so far."""
+        return self._final[0] if self._final else self._read(self._stdout_path)
+
+    def stdout_lines(self):
+        """Return the complete lines the child printed on stdout so far."""
+        text = self.stdout_text()
+        lines = text.split('\n')
+        return lines[:-1]  # the last piece is a line still being written (or '')
+
+    def stderr_text(self):
+        """Return what the child wrote on stderr so far."""
+        return self._final[1] if self._final else self._read(self._stderr_path)
+
+    def alive(self):
+        """Return whether the child still runs."""
+        return self.process.poll() is None
+
+    def interrupt(self):
+        """Send SIGINT to the child's session, as Ctrl-C in its terminal would."""
+        if self.alive():
+            os.killpg(self.process.pid, signal.SIGINT)
+
+    def wait(self, timeout):
+        """Wait up to ``timeout`` s for the child to end; return its status or None."""
+        try:
+            return self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, timeout=30.0):
+        """Interrupt the child (SIGINT); kill its session if it has not ended in time.
+
+        Returns:
+            The exit status (negative: the signal that ended it).
+        """
+        self.interrupt()
+        if self.wait(timeout) is None:
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.process.wait()
+        if self._final is None:
+            # Children of a roslaunch may outlive it for a moment: let them write too.
+            deadline = time.monotonic() + 5.0
+            while _session_alive(self.process.pid) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            self._final = (self._read(self._stdout_path), self._read(self._stderr_path))
+            shutil.rmtree(self._directory, ignore_errors=True)
+            if self in _RUNNING:
+                _RUNNING.remove(self)
+        return self.process.returncode
+
+    def resident_kib(self):
+        """Return the child's resident memory (VmRSS) in KiB."""
+        with open('/proc/%d/status' % self.process.pid) as status:
+            for line in status:
+                if line.startswith('VmRSS:'):
+                    return int(line.split()[1])
+        raise AssertionError('no VmRSS for process %d' % self.process.pid)
+
+    def describe(self, lines=15):
+        """Return the command and the tail of its output, for failure messages."""
+        return '%s\n--- stdout (tail)\n%s\n--- stderr (tail)\n%s' % (
+            ' '.join(self.command), '\n'.join(self.stdout_lines()[-lines:]),
+            '\n'.join(self.stderr_text().splitlines()[-lines:]))
+
+
+def _session_alive(session_id):
+    """Return whether any process of the session still runs."""
+    try:
+        os.killpg(session_id, 0)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
+
+
+class NodeUnderTest(ChildProcess):
+    """A script of the package run as a node: ``scripts/<script> __name:=<name> ...``.
+
+    The script is run by its path (its shebang and executable bit are part of the test);
+    rosrun would do the same, but stops to ask when the workspace shows it twice.
+    """
+
+    def __init__(self, script, name, params=None, remaps=None, args=()):
+        """Start the node with private parameters, remappings and more arguments."""
+        self.name = '/' + name
+        command = [paths.script(script), '__name:=%s' % name]
+        command += ['_%s:=%s' % item for item in sorted((params or {}).items())]
+        command += ['%s:=%s' % item for item in sorted((remaps or {}).items())]
+        super().__init__(command + list(args))
+
+
+def without_read_override(command):
+    """Return ``command`` to run so that file modes bind it even when the test runs as root.
+
+    root reads any file whatever its mode (the DAC override capabilities); setpriv drops
+    those from the command, so an unreadable file is unreadable to it as to any user.
+    """
+    if os.geteuid() != 0:
+        return list(command)
+    return ['setpriv', '--bounding-set=-dac_override,-dac_read_search',
+            '--inh-caps=-dac_override,-dac_read_search'] + list(command)
+
+
+def roslaunch(launch_file, *args):
+    """Start ``roslaunch <package> <launch_file> args...`` as a child process."""
+    return ChildProcess(['roslaunch', paths.PACKAGE, launch_file] + list(args))
