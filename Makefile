@@ -9,7 +9,7 @@ DATA := data
 WS := $(shell bash tools/ws_path.sh)
 
 .DEFAULT_GOAL := help
-.PHONY: help setup build test unit rostest lint shell demo clean rename
+.PHONY: help setup build test unit rostest integration lint shell demo clean rename
 
 help: ## list the targets
 	@echo "lab3 ($(PKG)): make TARGET"
@@ -22,7 +22,7 @@ setup: ## install missing Debian ROS 1 packages, lay the catkin workspace and bu
 
 build: setup ## same as setup
 
-test: setup data ## flake8, catkin_lint, Python 3.8 check, pytest, every rostest; summary line
+test: setup data ## flake8, catkin_lint, Python 3.8 check, pytest, every rostest, integration; summary line
 	@bash tools/run_tests.sh
 
 unit: setup data ## only the pytest unit tests
@@ -30,6 +30,9 @@ unit: setup data ## only the pytest unit tests
 
 rostest: setup data ## only the rostest suites (ROSTESTS="test/x.test" for some)
 	@STAGES=rostest bash tools/run_tests.sh
+
+integration: setup data ## only the integration tests (Xvfb, roscore, RViz, stage.launch)
+	@STAGES=integration bash tools/run_tests.sh
 
 lint: setup ## flake8, catkin_lint and the Python 3.8 check
 	@STAGES="flake8 catkin_lint py38" bash tools/run_tests.sh

@@ -1,9 +1,11 @@
 #!/bin/bash
 # Every check of the package: flake8, catkin_lint, Python 3.8 compatibility, pytest unit
-# tests, rostest suites. Runs them all, fails if any fails, ends with one summary line.
+# tests (no master), rostest suites, and the integration tests (pytest, each running its
+# own master, Xvfb, RViz). Runs them all, fails if any fails, ends with one summary line.
 #   tools/run_tests.sh                   everything
 #   STAGES="unit rostest" tools/run_tests.sh
 #   ROSTESTS="test/a.test" tools/run_tests.sh   only these suites
+#   PYTEST_ADDOPTS='-k name' tools/run_tests.sh   only some pytest tests
 #   LAB3_RESULTS=DIR: where the JUnit results go (default: the workspace's test_results/)
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
@@ -15,7 +17,7 @@ source env.sh || exit 1
 # (a container, a chroot), use the loopback name.
 getent hosts "$(hostname)" >/dev/null 2>&1 || export ROS_HOSTNAME="${ROS_HOSTNAME:-localhost}"
 pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
-stages="${STAGES:-flake8 catkin_lint py38 unit rostest}"
+stages="${STAGES:-flake8 catkin_lint py38 unit rostest integration}"
 results="${LAB3_RESULTS:-$LAB3_WS/test_results}"
 rm -rf "$results"
 mkdir -p "$results"
@@ -69,9 +71,9 @@ PY
   fi
 }
 
-run_unit() {
-  /usr/bin/python3 -m pytest -q -p no:cacheprovider test/unit \
-    --junitxml="$results/pytest.xml"
+run_pytest() {  # run_pytest FOLDER: one pytest suite, its JUnit file named after it
+  /usr/bin/python3 -m pytest -q -p no:cacheprovider "test/$1" \
+    --junitxml="$results/pytest-$1.xml"
 }
 
 run_rostests() {
@@ -98,8 +100,9 @@ for stage in $stages; do
     flake8) check flake8 /usr/bin/python3 -m flake8 . ;;
     catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$LAB3_WS/src/$pkg" ;;
     py38) check py38 run_py38 ;;
-    unit) check unit run_unit ;;
+    unit) check unit run_pytest unit ;;
     rostest) check rostest run_rostests ;;
+    integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
 done

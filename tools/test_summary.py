@@ -39,7 +39,7 @@ def main(argv=None):
     parser.add_argument('--passed-checks', default='')
     parser.add_argument('--failed-checks', default='')
     args = parser.parse_args(argv)
-    files = sorted(glob.glob(os.path.join(args.results_dir, 'pytest.xml'))
+    files = sorted(glob.glob(os.path.join(args.results_dir, 'pytest*.xml'))
                    + glob.glob(os.path.join(args.results_dir, '*', 'rostest-*.xml')))
     passed = failed = skipped = 0
     for path in files:
@@ -48,11 +48,12 @@ def main(argv=None):
     checks_ok = args.passed_checks.split()
     checks_bad = args.failed_checks.split()
     # A whole-check stage (no JUnit file of its own) counts as one case.
+    with_junit = ('unit', 'rostest', 'integration')
     for name in checks_ok:
-        if name not in ('unit', 'rostest'):
+        if name not in with_junit:
             passed += 1
     for name in checks_bad:
-        if name not in ('unit', 'rostest') or not files:
+        if name not in with_junit or not files:
             failed += 1
     if checks_bad and failed == 0:
         failed = len(checks_bad)
