@@ -92,15 +92,23 @@ class Autopilot:
         command = Twist()
         command.linear.x = linear
         command.angular.z = angular
-        self.cmd_publisher.publish(command)
+        self.publish(command)
 
     def finish(self):
         """Stop the robot and stop commanding (and end the node if asked to)."""
         self.done = True
-        self.cmd_publisher.publish(Twist())
+        self.publish(Twist())
         self.pose_subscriber.unregister()
         if self.exit_when_done:
             rospy.signal_shutdown('autopilot done')
+
+    def publish(self, command):
+        """Publish a command; quietly nothing when shutting down closed the topic."""
+        try:
+            self.cmd_publisher.publish(command)
+        except rospy.ROSException:
+            if not rospy.core.is_shutdown_requested():
+                raise
 
 
 if __name__ == '__main__':

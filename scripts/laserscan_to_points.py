@@ -174,10 +174,16 @@ class LaserScanToPoints:
             # Task 4 e): only the latest scan is shown.
             self.points_marker.points.clear()
             self.points_marker.points.extend_xy(x, y)
-        self.points_publisher.publish(self.points_marker)
-        if self.cloud_publisher is not None:
-            self.points_cloud.set_points(self.points_marker.header, self.points_marker.points.xyz)
-            self.cloud_publisher.publish(self.points_cloud)
+        try:
+            self.points_publisher.publish(self.points_marker)
+            if self.cloud_publisher is not None:
+                self.points_cloud.set_points(self.points_marker.header,
+                                             self.points_marker.points.xyz)
+                self.cloud_publisher.publish(self.points_cloud)
+        except rospy.ROSException:
+            # Shutting down (Ctrl-C, roslaunch ending) closes the topics under a publish.
+            if not rospy.core.is_shutdown_requested():
+                raise
 
     def _accumulate(self, x, y):
         """Append the new points to the map marker, within the optional extras' bounds."""

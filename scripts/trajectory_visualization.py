@@ -102,7 +102,8 @@ class TrajectoryVisualization:
             # Task 2 g), h): a new Point object for every position.
             points.append(Point(*position))
             self.trajectory_marker.header = transform.header
-            self.marker_publisher.publish(self.trajectory_marker)
+            if not _publish(self.marker_publisher, self.trajectory_marker):
+                return
             self.path_poses.append(self._pose_of(transform))
             self.unpublished_path_poses += 1
         if path_publish_due(self.unpublished_path_poses, step):
@@ -125,8 +126,20 @@ class TrajectoryVisualization:
         path.header = Header(stamp=self.trajectory_marker.header.stamp,
                              frame_id=self.trajectory_marker.header.frame_id)
         path.poses = list(self.path_poses)
-        self.path_publisher.publish(path)
-        self.unpublished_path_poses = 0
+        if _publish(self.path_publisher, path):
+            self.unpublished_path_poses = 0
+
+
+def _publish(publisher, message):
+    """Publish; return False when shutting down (Ctrl-C, roslaunch ending) closed the
+    topic under the publish, which must end the timer's thread quietly."""
+    try:
+        publisher.publish(message)
+    except rospy.ROSException:
+        if not rospy.core.is_shutdown_requested():
+            raise
+        return False
+    return True
 
 
 if __name__ == '__main__':
