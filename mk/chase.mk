@@ -16,22 +16,22 @@ data: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(DATA)/$(CHASE_MOUSE).bag
 
 chase-bags: bags/$(CHASE_SECOND_TURTLE)_processed.bag bags/$(CHASE_MOUSE)_processed.bag ## (re)make the chase recordings in data/ and their processed bags in bags/
 
-$(DATA)/$(CHASE_SECOND_TURTLE).bag: $(CHASE_GENERATOR)
+$(DATA)/$(CHASE_SECOND_TURTLE).bag: $(CHASE_GENERATOR) | setup
 	$(RUN) python3 tools/make_chase_bags.py --kind second_turtle --seed $(CHASE_SEED) \
 	  --duration $(CHASE_DURATION) --out-dir $(DATA)
 
-$(DATA)/$(CHASE_MOUSE).bag: $(CHASE_GENERATOR)
+$(DATA)/$(CHASE_MOUSE).bag: $(CHASE_GENERATOR) | setup
 	$(RUN) python3 tools/make_chase_bags.py --kind mouse --seed $(CHASE_SEED) \
 	  --duration $(CHASE_DURATION) --out-dir $(DATA)
 
-bags/$(CHASE_SECOND_TURTLE)_processed.bag: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(CHASE_PROCESSOR)
+bags/$(CHASE_SECOND_TURTLE)_processed.bag: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(CHASE_PROCESSOR) | setup
 	$(RUN) scripts/process_turtle_chase.py $< /turtle2/pose
 	mkdir -p bags && mv $(DATA)/$(CHASE_SECOND_TURTLE)_processed.bag $@
 
-bags/$(CHASE_MOUSE)_processed.bag: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PROCESSOR)
+bags/$(CHASE_MOUSE)_processed.bag: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PROCESSOR) | setup
 	$(RUN) scripts/process_turtle_chase.py $< /mouse/pose
 	mkdir -p bags && mv $(DATA)/$(CHASE_MOUSE)_processed.bag $@
 
 .PHONY: bench-chase
-bench-chase: ## time process_turtle_chase.py against a plain rosbag read+write; memory on a 10x bag
+bench-chase: setup ## time process_turtle_chase.py against a plain rosbag read+write; memory on a 10x bag
 	$(RUN) python3 bench/bench_process_turtle_chase.py

@@ -14,17 +14,17 @@ tf-trees: media/tf_tree_fer.png $(if $(STAGE_BAG),media/tf_tree_stage.png) ## dr
 # The answer sheet shows the two trees.
 answers: tf-trees
 
-media/tf_tree_fer.png: $(FER_BAG) $(TF_TREE_SOURCES)
+media/tf_tree_fer.png: $(FER_BAG) $(TF_TREE_SOURCES) | setup
 	$(RUN) scripts/bag_tf_tree.py $< -o $@
 
-media/tf_tree_stage.png: $(STAGE_BAG) $(TF_TREE_SOURCES)
+media/tf_tree_stage.png: $(STAGE_BAG) $(TF_TREE_SOURCES) | setup
 	$(RUN) scripts/bag_tf_tree.py $(STAGE_BAG) -o $@
 
 chase-plots: media/chase_second_turtle.png media/chase_mouse.png ## draw media/chase_second_turtle.png and media/chase_mouse.png with process_turtle_chase.py --plot
 
 # The processed bag the script writes beside the recording, in data/, is generated data.
-media/chase_second_turtle.png: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(CHASE_PLOT_SOURCES)
+media/chase_second_turtle.png: $(DATA)/$(CHASE_SECOND_TURTLE).bag $(CHASE_PLOT_SOURCES) | setup
 	$(RUN) scripts/process_turtle_chase.py $< /turtle2/pose --plot $@
 
-media/chase_mouse.png: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PLOT_SOURCES)
+media/chase_mouse.png: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PLOT_SOURCES) | setup
 	$(RUN) scripts/process_turtle_chase.py $< /mouse/pose --plot $@
