@@ -9,6 +9,7 @@ from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import make_points_marker
+from lab3_0036465831.ros_io.memory import keep_large_blocks_mapped
 from lab3_0036465831.ros_io.point_cloud import XYZCloud
 from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transform_points
 from lab3_0036465831.core.point_map import PointMap
@@ -80,6 +81,8 @@ class LaserScanToPoints:
 
     def __init__(self):
         """Read and print the parameters, set up tf2 and the marker, then subscribe."""
+        # A map marker serialised per scan, replay after replay: resident memory stays flat.
+        keep_large_blocks_mapped()
         # Task 4 a), g)
         self.fixed_frame_id = rospy.get_param('~fixed_frame_id', 'map')
         # tf2 rejects ids with a leading '/' in lookups, though tf1-era bags use them.

@@ -58,26 +58,58 @@ class Collector:
 
 class RawCollector(Collector):
     """Messages kept serialised (rospy.AnyMsg), with header stamps read from the bytes: a
-    collector that does not compete for the CPU with a node publishing megabyte maps."""
+    collector that does not compete for the CPU with a node publishing megabyte maps.
 
-    def __init__(self, topic, message_class):
+    With ``keep_all`` false only the stamps, the last message and the last message of each
+    finished run are kept (a long run of big maps would not fit in memory); a run ends
+    where a stamp goes back (the playback restarted).
+    """
+
+    def __init__(self, topic, message_class, keep_all=True):
         """Subscribe to ``topic``; ``message_class`` (with a Header first) decodes."""
         self.message_class = message_class
+        self.keep_all = keep_all
+        self._stamps = []
+        self._finished = []  # (stamps, last message) of each run that a restart ended
         super().__init__(topic, rospy.AnyMsg)
 
     def _callback(self, message):
+        buff = bytes(message._buff)
+        # Header: uint32 seq, then the stamp as uint32 secs, uint32 nsecs.
+        stamp = rospy.Time(*struct.unpack_from('<II', buff, 4))
         with self._lock:
-            self._messages.append(bytes(message._buff))
+            if not self.keep_all and self._stamps and stamp < self._stamps[-1]:
+                self._finished.append((self._stamps, self._messages[-1]))
+                self._stamps, self._messages = [], []
+            self._stamps.append(stamp)
+            if self.keep_all or not self._messages:
+                self._messages.append(buff)
+            else:
+                self._messages[-1] = buff
 
     def stamps(self):
         """Return the header stamps of the messages received so far."""
         with self._lock:
-            raw = list(self._messages)
-        # Header: uint32 seq, then the stamp as uint32 secs, uint32 nsecs.
-        return [rospy.Time(*struct.unpack_from('<II', buff, 4)) for buff in raw]
+            return list(self._stamps)
+
+    def count(self):
+        """Return how many messages came so far."""
+        with self._lock:
+            return len(self._stamps)
+
+    def clear(self):
+        """Forget the messages received so far."""
+        with self._lock:
+            self._messages, self._stamps, self._finished = [], [], []
+
+    def finished_runs(self):
+        """Return [(stamps, last message deserialised)] of the runs a restart ended."""
+        with self._lock:
+            finished = list(self._finished)
+        return [(stamps, self.message_class().deserialize(buff)) for stamps, buff in finished]
 
     def messages(self):
-        """Return every message so far, deserialised."""
+        """Return every message kept so far, deserialised."""
         with self._lock:
             raw = list(self._messages)
         return [self.message_class().deserialize(buff) for buff in raw]

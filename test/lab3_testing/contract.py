@@ -273,7 +273,7 @@ def schedule_finished(references, every_n, marker_stamps, failed):
                for later in range(last_known + every_n, len(references.scans), every_n))
 
 
-def map_schedule(references, every_n, final_points, failed, tolerance=1e-6):
+def map_schedule(references, every_n, final_points, failed, first=0, tolerance=1e-6):
     """Reconstruct which scans an accumulating node mapped from its final map.
 
     The node schedules every n-th scan *it receives* and its final map is the points of the
@@ -291,6 +291,7 @@ def map_schedule(references, every_n, final_points, failed, tolerance=1e-6):
         every_n: accumulate_every_n.
         final_points: the (N, 2) points of the node's last map marker.
         failed: the stamps of the scans whose lookups failed (failed_stamps).
+        first: the first scheduled scan (1 after a restart: the first scan reveals it).
 
     Returns:
         (mapped indices in order, [(a, b)] pairs of scheduled scans with scans lost
@@ -301,7 +302,7 @@ def map_schedule(references, every_n, final_points, failed, tolerance=1e-6):
     """
     failed = {references.index(stamp) for stamp in failed}
     count = len(references.scans)
-    mapped, losses, cursor, previous, scheduled = [], [], 0, None, -every_n
+    mapped, losses, cursor, previous, scheduled = [], [], 0, None, first - every_n
 
     def matches(index):
         first = references.first_point(index)

@@ -11,13 +11,14 @@ CHAIN_START = 1000.0  # s, stamps and record times of chain_bag
 
 
 def chain_bag(path, duration=3.0, still=0.0, scan_frame='laser', tf_class=TFMessage,
-              seed=5, record_offset=0.0):
+              seed=5, record_offset=0.0, same_still_scans=False):
     """Write a bag of a robot in a tf chain map -> odom -> base_link -> laser; return scans.
 
     map -> odom drifts on /tf at 10 Hz, odom -> base_link moves on /tf at 50 Hz,
     base_link -> laser is a latched /tf_static (mounted backwards, off-centre and raised).
     Scans come at 40 Hz with stamps between the tf ticks; tf runs 0.5 s past the last
-    scan. For the first ``still`` seconds nothing moves (identical poses).
+    scan. For the first ``still`` seconds nothing moves (identical poses), and with
+    ``same_still_scans`` the scans of that time are identical too.
 
     Returns:
         The scans as written (read them back with bags.read_scans for float32 values).
@@ -46,6 +47,8 @@ def chain_bag(path, duration=3.0, still=0.0, scan_frame='laser', tf_class=TFMess
         ranges[rng.integers(0, 11):: 11] = 0.0
         ranges[rng.integers(0, 37):: 37] = float('nan')
         ranges[rng.integers(0, 23):: 23] = 31.0
+        if same_still_scans and scans and moved(stamp) == 0.0:
+            ranges = scans[0].ranges
         scans.append(make_scan(stamp, scan_frame, ranges))
         stamp += 0.025
     write_bag(path, tf_messages, static, scans, tf_class=tf_class,
