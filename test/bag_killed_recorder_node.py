@@ -15,7 +15,6 @@ import shutil
 import signal
 import struct
 import subprocess
-import sys
 import tempfile
 import time
 import unittest
@@ -24,10 +23,8 @@ import rosbag
 import rospy
 import rostest
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bagsurgery as surgery  # noqa: E402
-
-from lab3_0036465831.standins import chase_recording  # noqa: E402
+from lab3_0036465831.standins import chase_recording
+from lab3_testing import bagsurgery as surgery
 
 PKG = 'lab3_0036465831'
 ENOUGH_BYTES = 60 * 1024  # three closed chunks of 16 KB and an open one

@@ -43,11 +43,10 @@ import tempfile
 import time
 from typing import Dict, List, NamedTuple, Optional
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bagsurgery as surgery  # noqa: E402
+from lab3_testing import bagsurgery as surgery
+from lab3_testing.paths import REAL_DATA
 
-REAL_BAG = os.path.join(surgery.TOP, '..', 'shared', 'data', 'real',
-                        'turtle_tf_chase_2014-03-31.bag')
+REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
 KINDS = ('bits', 'overwrite', 'truncate', 'zeros', 'length', 'duplicate')
 OUTCOMES = ('processed', 'refused', 'traceback', 'timeout', 'unclear', 'leftover')
 FAILURES = OUTCOMES[2:]

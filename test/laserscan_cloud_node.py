@@ -6,14 +6,14 @@ one accumulating every scan with ~publish_cloud (its topics remapped), and one w
 defaults. Each cloud must carry its marker's header and, read with
 sensor_msgs.point_cloud2.read_points, the marker's points as float32 (x, y, z fields, as
 RViz and pcl read them), which are tf2's reference points of the scan; the accumulated
-cloud the whole map. The default node must not advertise points_cloud at all.
+cloud the whole map. The default node must not advertise points_cloud at all. A scan whose
+transform came too late for the 0.2 s lookup timeout (a busy machine) gives one 'Tf
+exception:' line and no marker or cloud, by the rule.
 """
 import os
 import shutil
-import sys
 import tempfile
 import threading
-import time
 import unittest
 
 import numpy as np
@@ -22,9 +22,13 @@ import rospy
 import rostest
 from sensor_msgs import point_cloud2
 from sensor_msgs.msg import PointCloud2, PointField
+from visualization_msgs.msg import Marker
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import laserscan_testing as lt  # noqa: E402
+from lab3_testing import bags, contract, graph, references, scenarios
+from lab3_testing.collectors import Collector, RawCollector, SimClock
+from lab3_testing.paths import PACKAGE
+from lab3_testing.processes import NodeUnderTest
+from lab3_testing.waiting import wait_for
 
 
 class CloudCollector:
@@ -61,37 +65,48 @@ class TestPublishCloud(unittest.TestCase):
     def setUpClass(cls):
         cls.directory = tempfile.mkdtemp(prefix='laserscan_cloud_')
         cls.bag_path = os.path.join(cls.directory, 'chain.bag')
-        lt.chain_bag(cls.bag_path, duration=2.0)
-        cls.scans = lt.read_scans(cls.bag_path)
-        cls.core = lt.reference_buffer(cls.bag_path)
-        cls.expected_map, _ = lt.expected_accumulation(
-            cls.core, 'map', cls.scans, lt.accumulation_schedule(cls.scans, 1))
-        cls.markers = lt.MarkerCollector('/points')
+        scenarios.chain_bag(cls.bag_path, duration=2.0)
+        cls.scans = bags.read_scans(cls.bag_path)
+        cls.core = references.reference_buffer(cls.bag_path)
+        cls.schedule = contract.ScheduledScans(cls.core, 'map', cls.scans,
+                                               range(len(cls.scans)))
+        cls.markers = Collector('/points', Marker)
         cls.clouds = CloudCollector('/points_cloud')
         # Serialised: deserialising a growing map per marker would make this test the
         # slow subscriber the map's short publisher queue drops markers for.
-        cls.map_markers = lt.RawMarkerCollector('/map_points')
+        cls.map_markers = RawCollector('/map_points', Marker)
         cls.map_clouds = CloudCollector('/map_cloud')
+        remaps = {'scan': '/scan_front'}
         cls.nodes = [
-            lt.NodeUnderTest('laserscan_to_points.py', 'cloud_per_scan',
-                             ['scan:=/scan_front', '_publish_cloud:=true']),
-            lt.NodeUnderTest('laserscan_to_points.py', 'cloud_map',
-                             ['scan:=/scan_front', 'points:=/map_points',
-                              'points_cloud:=/map_cloud', '_publish_cloud:=true',
-                              '_accumulate_points:=true', '_accumulate_every_n:=1']),
-            lt.NodeUnderTest('laserscan_to_points.py', 'cloud_default',
-                             ['scan:=/scan_front', 'points:=/default_points']),
+            NodeUnderTest('laserscan_to_points.py', 'cloud_per_scan', remaps=remaps,
+                          params={'publish_cloud': True}),
+            NodeUnderTest('laserscan_to_points.py', 'cloud_map',
+                          remaps=dict(remaps, points='/map_points', points_cloud='/map_cloud'),
+                          params={'publish_cloud': True, 'accumulate_points': True,
+                                  'accumulate_every_n': 1}),
+            NodeUnderTest('laserscan_to_points.py', 'cloud_default',
+                          remaps=dict(remaps, points='/default_points')),
         ]
-        for node in cls.nodes:
-            lt.wait_for(lambda: lt.subscribed(node.name, ['/scan_front', '/tf', '/tf_static']),
-                        20, '%s to subscribe to /scan_front and tf' % node.name)
+        graph.wait_for_subscriptions([node.name for node in cls.nodes],
+                                     ['/scan_front', '/tf', '/tf_static'])
         for collector in (cls.markers, cls.clouds, cls.map_markers, cls.map_clouds):
-            lt.wait_for(collector.connected, 20, 'the nodes to publish')
-        lt.play(cls.bag_path)
-        lt.wait_for(lambda: len(cls.clouds.clouds()) >= len(cls.scans)
-                    and len(cls.map_clouds.clouds()) >= len(cls.expected_map), 30,
-                    'a cloud per scan from both nodes')
-        time.sleep(0.5)  # wall clock: let late extra messages (a defect) arrive too
+            wait_for(collector.connected, 'the nodes to publish')
+        bags.play(cls.bag_path)
+        # Sim time runs on until every scan is answered by each node: a cloud, or a 'Tf
+        # exception:' line.
+        SimClock().run_until(cls.answered, 'a cloud or a Tf exception per scan, each node',
+                             start=bags.bag_span(cls.bag_path)[1])
+        cls.failed = contract.failed_stamps(cls.nodes[0].stdout_lines())
+        cls.expected_map = cls.schedule.expected(
+            contract.failed_stamps(cls.nodes[1].stdout_lines()))
+
+    @classmethod
+    def answered(cls):
+        def lines(node):
+            return len(contract.tf_exception_lines(node.stdout_lines()))
+        return all(len(collector.clouds()) + lines(node) >= len(cls.scans)
+                   for collector, node in ((cls.clouds, cls.nodes[0]),
+                                           (cls.map_clouds, cls.nodes[1])))
 
     @classmethod
     def tearDownClass(cls):
@@ -114,12 +129,14 @@ class TestPublishCloud(unittest.TestCase):
                                       marker_xyz.astype(np.float32).astype(np.float64))
 
     def test_a_cloud_per_scan_with_the_markers_header_and_points(self):
-        markers, clouds = self.markers.markers(), self.clouds.clouds()
-        self.assertEqual(len(clouds), len(self.scans))
+        markers, clouds = self.markers.messages(), self.clouds.clouds()
+        placed = [scan for scan in self.scans
+                  if not contract.stamp_in(scan.header.stamp, self.failed)]
+        self.assertEqual(len(clouds), len(placed))
         self.assertEqual(len(markers), len(clouds))
-        for scan, marker, cloud in zip(self.scans, markers, clouds):
+        for scan, marker, cloud in zip(placed, markers, clouds):
             self.assert_cloud_is_marker(cloud, marker)
-            reference, _ = lt.reference_fixed_points(self.core, 'map', scan)
+            reference, _ = references.reference_fixed_points(self.core, 'map', scan)
             np.testing.assert_allclose(cloud_xyz(cloud)[:, :2], reference, rtol=0, atol=1e-4)
             self.assertEqual(cloud.header.stamp, scan.header.stamp)
 
@@ -142,9 +159,11 @@ class TestPublishCloud(unittest.TestCase):
                 published_by.setdefault(node, set()).add(topic)
         self.assertIn('/points_cloud', published_by['/cloud_per_scan'])
         self.assertEqual(published_by['/cloud_default'], {'/default_points', '/rosout'})
-        self.assertEqual(self.nodes[2].stdout_lines(), lt.startup_lines())
+        self.assertEqual(contract.output_problems(self.nodes[2].stdout_lines(),
+                                                  contract.laser_startup_lines(), allowed=()),
+                         [])
 
 
 if __name__ == '__main__':
     rospy.init_node('laserscan_cloud_test')
-    rostest.rosrun(lt.PACKAGE, 'laserscan_cloud', TestPublishCloud)
+    rostest.rosrun(PACKAGE, 'laserscan_cloud', TestPublishCloud)

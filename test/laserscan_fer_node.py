@@ -63,11 +63,11 @@ class TestFerMap(unittest.TestCase):
         cls.clock.run_until(cls.done, 'the node to map its last scan',
                             start=bags.bag_span(cls.bag_path)[1])
         cls.stamps = cls.collector.stamps()
-        cls.final_map = cls.collector.last()
+        cls.final_map = cls.collector.last_points()
         cls.stdout = cls.node.stdout_lines()
         cls.failed = contract.failed_stamps(cls.stdout)
         cls.mapped, cls.losses = contract.map_schedule(
-            cls.references, EVERY_N, references.marker_xy(cls.final_map), cls.failed)
+            cls.references, EVERY_N, cls.final_map, cls.failed)
 
     @classmethod
     def done(cls):
@@ -99,7 +99,7 @@ class TestFerMap(unittest.TestCase):
         self.assertLess(len(self.losses), 0.5 * len(self.mapped))
 
     def test_map_lies_on_the_ground_truth_walls(self):
-        points = references.marker_xy(self.final_map)
+        points = self.final_map
         distances = self.plan.distance_to_walls(points)
         share = float(np.mean(distances <= NEAR_WALL))
         print('FER map: %d points from %d scans (%d in the bag; %d lookups timed out, scans '

@@ -1,11 +1,11 @@
 """The messages of a topic, in arrival order, and a /clock that the test itself drives."""
-import struct
 import threading
 import time
 
 import rospy
 from rosgraph_msgs.msg import Clock
 
+from lab3_0036465831.ros_io.msgs import header_stamp, marker_points
 from lab3_testing.waiting import DEFAULT_TIMEOUT
 
 
@@ -75,8 +75,7 @@ class RawCollector(Collector):
 
     def _callback(self, message):
         buff = bytes(message._buff)
-        # Header: uint32 seq, then the stamp as uint32 secs, uint32 nsecs.
-        stamp = rospy.Time(*struct.unpack_from('<II', buff, 4))
+        stamp = rospy.Time(*header_stamp(buff))
         with self._lock:
             if not self.keep_all and self._stamps and stamp < self._stamps[-1]:
                 self._finished.append((self._stamps, self._messages[-1]))
@@ -119,6 +118,12 @@ class RawCollector(Collector):
         with self._lock:
             buff = self._messages[-1] if self._messages else None
         return None if buff is None else self.message_class().deserialize(buff)
+
+    def last_points(self):
+        """Return the (N, 2) x, y of the last Marker received, read from its bytes."""
+        with self._lock:
+            buff = self._messages[-1] if self._messages else None
+        return None if buff is None else marker_points(buff)[:, :2].copy()
 
 
 class SimClock:

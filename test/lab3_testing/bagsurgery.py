@@ -17,8 +17,9 @@ import genpy
 import rosbag
 
 from lab3_0036465831.standins import chase_recording
+from lab3_testing.paths import REPO
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
+TOP = REPO
 SCRIPT = os.path.join(TOP, 'scripts', 'process_turtle_chase.py')
 TARGET_TOPIC = '/turtle2/pose'
 

@@ -5,8 +5,7 @@ import pytest
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import package_info
-
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+from lab3_testing.paths import REPO as TOP
 
 
 @pytest.mark.parametrize('jmbag, j', [('0036465831', 131), ('0012345600', 100),

@@ -4,11 +4,10 @@ The runs are test/bagfuzz.py's first seeds, so every base bag (none, bz2, lz4, w
 index, left open by a killed recorder, the real recording when present) meets every kind
 of damage; two more go through the script as a user runs it.
 """
-import os
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-import bagfuzz  # noqa: E402
+# test/ is on the path (conftest.py): make fuzz's script, sampled here.
+import bagfuzz
 
 SAMPLE = 144  # four runs of each (base, kind) pair with six bases
 

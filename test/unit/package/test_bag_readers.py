@@ -11,7 +11,6 @@ import resource
 import signal
 import struct
 import subprocess
-import sys
 
 import genpy
 import pytest
@@ -20,8 +19,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-import bagsurgery as surgery  # noqa: E402
+from lab3_testing import bagsurgery as surgery
 
 TOP = surgery.TOP
 

@@ -8,8 +8,8 @@ from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import map_quality
 from lab3_0036465831.standins.fer.floorplan import (GLASS, WALL, FloorPlan, floorplan_path,
                                                     save_floorplan)
+from lab3_testing.paths import REPO as TOP
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 WORLD = os.path.join(TOP, 'worlds', 'simple_rps.world')
 
 

@@ -19,8 +19,8 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree, tf_tree_picture
+from lab3_testing.paths import REPO
 
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_tf_tree.py')
 FER_BAG = os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag')
 REAL = os.path.join(REPO, '..', 'shared', 'data', 'real')

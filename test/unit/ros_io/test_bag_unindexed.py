@@ -10,7 +10,6 @@ import math
 import os
 import re
 import struct
-import sys
 
 import pytest
 import rosbag
@@ -18,8 +17,7 @@ import rosbag
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-import bagsurgery as surgery  # noqa: E402
+from lab3_testing import bagsurgery as surgery
 
 CHASE = surgery.load_tool(surgery.SCRIPT)
 

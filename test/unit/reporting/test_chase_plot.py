@@ -18,8 +18,8 @@ import rosbag
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.standins import chase_recording
+from lab3_testing.paths import REPO
 
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
 DATA_CHASE = os.path.join(REPO, 'data', 'chase_second_turtle_2023-11-05-16-11-59.bag')
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'

@@ -5,8 +5,8 @@ import re
 import subprocess
 
 import pytest
+from lab3_testing.paths import REPO as TOP
 
-TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 # Spelled in pieces, so that this file does not cite them itself.
 OUTSIDE_DOCUMENTS = re.compile(r'\b(SPEC|ROS)_NOTES\b|\bSTYLE\.md\b|\bissues? #?[0-9]+',
                                re.IGNORECASE)

@@ -8,7 +8,6 @@ bag, what is wrong and where, no traceback, no processed bag, no temporary file.
 import os
 import re
 import struct
-import sys
 
 import genpy
 import pytest
@@ -19,8 +18,7 @@ from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.standins import chase_recording
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-import bagsurgery as surgery  # noqa: E402
+from lab3_testing import bagsurgery as surgery
 
 CHASE = surgery.load_tool(surgery.SCRIPT)
 CHASER = b'/turtle1/pose'
