@@ -48,6 +48,7 @@ class ChildProcess:
         self._stdout_path = os.path.join(self._directory, 'stdout.txt')
         self._stderr_path = os.path.join(self._directory, 'stderr.txt')
         self._final = None  # (stdout, stderr) once stopped
+        self._interrupted = False
         with open(self._stdout_path, 'wb') as stdout, open(self._stderr_path, 'wb') as stderr:
             self.process = subprocess.Popen(self.command, stdin=subprocess.DEVNULL,
                                             stdout=stdout, stderr=stderr, env=env,
@@ -83,8 +84,10 @@ class ChildProcess:
         return self.process.poll() is None
 
     def interrupt(self):
-        """Send SIGINT to the child's session, as Ctrl-C in its terminal would."""
-        if self.alive():
+        """Send SIGINT to the child's session, as Ctrl-C in its terminal would, once (a
+        second Ctrl-C during the shutdown kills a node the hard way)."""
+        if self.alive() and not self._interrupted:
+            self._interrupted = True
             os.killpg(self.process.pid, signal.SIGINT)
 
     def wait(self, timeout):
