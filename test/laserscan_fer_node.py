@@ -7,14 +7,15 @@ accumulate_points true and the default accumulate_every_n of 50. At that rate th
 assignment's 0.2 s lookup timeout (sim time) is 10 ms of wall time, so on a busy machine
 some lookups time out: the rule is that such a scan prints one 'Tf exception:' line naming
 its stamp, adds nothing, and still counts in the every-50 schedule. A node falling behind
-also loses scans from its subscriber queue (rospy drops the oldest), and its schedule
-counts the scans it received. The final map must be exactly the scheduled scans
-(contract.map_schedule: identical poses of the still start skipped, the ones the node
-reported as failed left out, gaps of more than 50 scans where scans were lost) transformed
-by tf2 at their stamps, and its points must lie on the floor plan's walls: the share within
-5 cm is printed and must be at least 95 %. The final map decides: an intermediate marker
-(each holds the whole map) may be dropped from the node's publisher queue when the machine
-is busy.
+would lose scans if its subscriber queue were bounded (rospy drops the oldest), which the
+schedule, counting the scans received, would show as gaps of more than 50; the node's
+queue is unbounded, so there must be none. The final map must be exactly the scheduled
+scans (contract.map_schedule: the 1st, 51st, ...; identical poses of the still start
+skipped, the ones the node reported as failed left out) transformed by tf2 at their
+stamps, and its points must lie on the floor plan's walls: the share within 5 cm is
+printed and must be at least 95 %. The final map decides: an intermediate marker (each
+holds the whole map) may be dropped from the node's publisher queue when the machine is
+busy.
 """
 import time
 import unittest
@@ -90,13 +91,12 @@ class TestFerMap(unittest.TestCase):
         self.assertTrue(all(stamp in position for stamp in self.stamps))
         places = [position[stamp] for stamp in self.stamps]
         self.assertEqual(places, sorted(set(places)))
-        # Without losses and failures, the schedule itself: the 1st, 51st, ... scan.
-        if not self.losses:
-            self.assertTrue(all(index % EVERY_N == 0 for index in self.mapped))
-        # The rule leaves scans out only where the node said so or lost them, and most
-        # lookups work, most scans arrive, even on a busy machine.
+        # The schedule itself, from the first scan: the 1st, 51st, ... (no scan lost).
+        self.assertEqual(self.losses, [], 'scheduled scans not 50 apart')
+        self.assertTrue(all(index % EVERY_N == 0 for index in self.mapped))
+        # The rule leaves scans out only where the node said so, and most lookups work,
+        # even on a busy machine.
         self.assertLess(len(self.failed), 0.2 * len(self.mapped))
-        self.assertLess(len(self.losses), 0.5 * len(self.mapped))
 
     def test_map_lies_on_the_ground_truth_walls(self):
         points = self.final_map

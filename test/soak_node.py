@@ -175,6 +175,8 @@ class TestSoak(unittest.TestCase):
     def test_every_replay_maps_what_the_rule_gives(self):
         self.assertEqual(len(self.figures), 2 * self.replays)
         self.assertEqual([f['rule'] for f in self.figures], [True] * len(self.figures))
+        # The node's scan queue is unbounded: every scheduled scan arrives.
+        self.assertEqual([f['losses'] for f in self.figures], [0] * len(self.figures))
 
     def test_every_replay_ends_with_the_same_map(self):
         # A replay whose lookups failed otherwise than the second's, or that lost scans (a
