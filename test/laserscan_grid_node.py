@@ -17,7 +17,6 @@ accumulate_every_n 10 and grid_resolution 0.05. Checked on what arrives on ``map
 """
 import os
 import shutil
-import sys
 import tempfile
 import unittest
 
@@ -27,13 +26,16 @@ import rosgraph
 import rospy
 import rostest
 from nav_msgs.msg import OccupancyGrid
+from visualization_msgs.msg import Marker
 
 from lab3_0036465831.core.occupancy_grid import GridInfo, OccupancyGridMap, crop_to_known
 from lab3_0036465831.reporting import grid_quality
 from lab3_0036465831.standins.fer import floorplan, mission
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import laserscan_testing as lt  # noqa: E402
+from lab3_testing import bags, contract, graph, references
+from lab3_testing.collectors import Collector, RawCollector, SimClock
+from lab3_testing.paths import PACKAGE
+from lab3_testing.processes import NodeUnderTest
+from lab3_testing.waiting import wait_for
 
 EVERY_N = 10
 RESOLUTION = 0.05
@@ -61,50 +63,54 @@ class TestLiveGrid(unittest.TestCase):
         cls.data = mission.simulate(cls.plan, cls.trajectory, seed=11)
         with rosbag.Bag(cls.bag_path, 'w') as bag:
             mission.write_bag(bag, cls.data)
-        cls.collector = lt.MarkerCollector('/map', OccupancyGrid)
-        cls.node = lt.NodeUnderTest(
-            'laserscan_to_points.py', 'grid_under_test',
-            ['scan:=/scan_front', '_accumulate_points:=true',
-             '_accumulate_every_n:=%d' % EVERY_N, '_grid_resolution:=%g' % RESOLUTION])
-        cls.plain = lt.NodeUnderTest('laserscan_to_points.py', 'plain_under_test',
-                                     ['scan:=/scan_front', '_accumulate_points:=true',
-                                      'points:=/plain/points', 'map:=/plain/map'])
-        cls.markers = lt.RawMarkerCollector('/points')
-        for node in (cls.node, cls.plain):
-            lt.wait_for(lambda: lt.subscribed(node.name, ['/scan_front', '/tf']), 30,
-                        'the node to subscribe to /scan_front and /tf')
-        lt.wait_for(lambda: cls.collector.subscriber.get_num_connections() > 0, 30,
-                    'the node to advertise map')
-        lt.wait_for(cls.markers.connected, 30, 'the node to advertise points')
-        cls.scans = lt.read_scans(cls.bag_path)
-        cls.core = lt.reference_buffer(cls.bag_path)
+        cls.collector = Collector('/map', OccupancyGrid)
+        cls.node = NodeUnderTest(
+            'laserscan_to_points.py', 'grid_under_test', remaps={'scan': '/scan_front'},
+            params={'accumulate_points': True, 'accumulate_every_n': EVERY_N,
+                    'grid_resolution': RESOLUTION})
+        cls.plain = NodeUnderTest('laserscan_to_points.py', 'plain_under_test',
+                                  params={'accumulate_points': True},
+                                  remaps={'scan': '/scan_front', 'points': '/plain/points',
+                                          'map': '/plain/map'})
+        cls.markers = RawCollector('/points', Marker)
+        graph.wait_for_subscriptions([cls.node.name, cls.plain.name], ['/scan_front', '/tf'])
+        wait_for(cls.collector.connected, 'the node to advertise map')
+        wait_for(cls.markers.connected, 'the node to advertise points')
+        cls.scans = bags.read_scans(cls.bag_path)
+        cls.core = references.reference_buffer(cls.bag_path)
+        clock = SimClock()
         cls.runs = []
         cls.processed = []
         for run in range(2):
-            before = len(cls.collector.markers())
+            before = len(cls.collector.messages())
             markers_before = len(cls.markers.stamps())
-            lt.play(cls.bag_path, '--rate=%g' % RATE, '--hz=%g' % CLOCK_HZ, timeout=240)
-            # The scans the node processed are those it published a points marker for.
+            lines_before = len(cls.node.stdout_lines())
+            bags.play(cls.bag_path, '--rate=%g' % RATE, '--hz=%g' % CLOCK_HZ, timeout=240)
+            # The scans the node processed are those it published a points marker for;
+            # sim time runs on until the last scheduled one is answered (a marker, or a
+            # 'Tf exception:' line when its transform came too late).
             last_scan = cls.expected_processed(1 if run else 0)[-1][0].header.stamp
-            lt.wait_for(lambda: last_scan in cls.markers.stamps()[markers_before:], 60,
-                        'the points marker of the last scheduled scan')
+            clock.run_until(
+                lambda: last_scan in cls.markers.stamps()[markers_before:] or contract.stamp_in(
+                    last_scan, contract.failed_stamps(cls.node.stdout_lines()[lines_before:])),
+                'the last scheduled scan to be answered', start=bags.bag_span(cls.bag_path)[1])
             placed = set(cls.markers.stamps()[markers_before:])
             cls.processed.append([(scan, pose) for scan, pose
                                   in cls.expected_processed(1 if run else 0)
                                   if scan.header.stamp in placed])
             last_due = cls.due_stamps(run)[-1]
             try:
-                lt.wait_for(lambda: any(grid.header.stamp == last_due
-                                        for grid in cls.collector.markers()[before:]),
-                            60, 'the grid of the last due scan')
+                wait_for(lambda: any(grid.header.stamp == last_due
+                                     for grid in cls.collector.messages()[before:]),
+                         'the grid of the last due scan')
             except AssertionError as err:
-                got = [grid.header.stamp.to_nsec() for grid in cls.collector.markers()[before:]]
+                got = [grid.header.stamp.to_nsec() for grid in cls.collector.messages()[before:]]
                 raise AssertionError('%s %d: got %d grids, last %s; %d due, last %s; node: %s'
                                      % (err, len(cls.runs), len(got), got[-3:],
                                         len(cls.due_stamps(run)),
                                         [d.to_nsec() for d in cls.due_stamps(run)[-3:]],
                                         cls.node.stderr_text()[-2000:])) from None
-            cls.runs.append(cls.collector.markers()[before:])
+            cls.runs.append(cls.collector.messages()[before:])
 
     @classmethod
     def expected_processed(cls, first):
@@ -115,7 +121,7 @@ class TestLiveGrid(unittest.TestCase):
         """
         processed = []
         previous = None
-        for index in lt.accumulation_schedule(cls.scans, EVERY_N, first):
+        for index in contract.accumulation_schedule(len(cls.scans), EVERY_N, first):
             scan = cls.scans[index]
             t = cls.core.lookup_transform_core('map', scan.header.frame_id,
                                                scan.header.stamp).transform
@@ -224,8 +230,9 @@ class TestLiveGrid(unittest.TestCase):
 
     def test_without_the_parameter_the_node_is_the_assignment_s(self):
         lines = self.plain.stdout_lines()
-        self.assertEqual(lines[:4], lt.startup_lines('map', True, 50))
-        self.assertEqual(self.node.stdout_lines()[:4], lt.startup_lines('map', True, EVERY_N))
+        self.assertEqual(lines[:4], contract.laser_startup_lines('map', True, 50))
+        self.assertEqual(self.node.stdout_lines()[:4],
+                         contract.laser_startup_lines('map', True, EVERY_N))
         self.assertFalse(any('/plain_under_test' in publishers
                              for topic, publishers in self.master_publishers()
                              if topic == '/map'))
@@ -234,4 +241,4 @@ class TestLiveGrid(unittest.TestCase):
 
 if __name__ == '__main__':
     rospy.init_node('laserscan_grid_test')
-    rostest.rosrun(lt.PACKAGE, 'laserscan_grid', TestLiveGrid)
+    rostest.rosrun(PACKAGE, 'laserscan_grid', TestLiveGrid)

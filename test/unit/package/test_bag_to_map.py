@@ -22,12 +22,13 @@ from tf2_msgs.msg import TFMessage
 from lab3_0036465831.core.occupancy_grid import GridInfo, cell_centres
 from lab3_0036465831.reporting import grid_quality
 from lab3_0036465831.standins.fer import floorplan, mission
+from lab3_testing.paths import REAL_DATA as REAL
+from lab3_testing.paths import REPO
 
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+# scripts/ is on the path (conftest.py): these tests drive the script's main.
+import bag_to_map
+
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
-REAL = os.path.abspath(os.path.join(REPO, '..', 'shared', 'data', 'real'))
-sys.path.insert(0, os.path.join(REPO, 'scripts'))
-import bag_to_map  # noqa: E402
 
 START = mission.START_TIME
 # A short stretch of the FER mission: the main corridor, into a south room and round it.
