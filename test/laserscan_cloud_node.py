@@ -13,7 +13,6 @@ exception:' line and no marker or cloud, by the rule.
 import os
 import shutil
 import tempfile
-import threading
 import unittest
 
 import numpy as np
@@ -29,27 +28,6 @@ from lab3_testing.collectors import Collector, RawCollector, SimClock
 from lab3_testing.paths import PACKAGE
 from lab3_testing.processes import NodeUnderTest
 from lab3_testing.waiting import wait_for
-
-
-class CloudCollector:
-    """Every PointCloud2 received on a topic, in arrival order."""
-
-    def __init__(self, topic):
-        self._lock = threading.Lock()
-        self._clouds = []
-        self.subscriber = rospy.Subscriber(topic, PointCloud2, self._callback,
-                                           queue_size=None, buff_size=1 << 24)
-
-    def _callback(self, cloud):
-        with self._lock:
-            self._clouds.append(cloud)
-
-    def clouds(self):
-        with self._lock:
-            return list(self._clouds)
-
-    def connected(self):
-        return self.subscriber.get_num_connections() > 0
 
 
 def cloud_xyz(cloud):
@@ -71,11 +49,11 @@ class TestPublishCloud(unittest.TestCase):
         cls.schedule = contract.ScheduledScans(cls.core, 'map', cls.scans,
                                                range(len(cls.scans)))
         cls.markers = Collector('/points', Marker)
-        cls.clouds = CloudCollector('/points_cloud')
+        cls.clouds = Collector('/points_cloud', PointCloud2)
         # Serialised: deserialising a growing map per marker would make this test the
         # slow subscriber the map's short publisher queue drops markers for.
         cls.map_markers = RawCollector('/map_points', Marker)
-        cls.map_clouds = CloudCollector('/map_cloud')
+        cls.map_clouds = Collector('/map_cloud', PointCloud2)
         remaps = {'scan': '/scan_front'}
         cls.nodes = [
             NodeUnderTest('laserscan_to_points.py', 'cloud_per_scan', remaps=remaps,
@@ -104,7 +82,7 @@ class TestPublishCloud(unittest.TestCase):
     def answered(cls):
         def lines(node):
             return len(contract.tf_exception_lines(node.stdout_lines()))
-        return all(len(collector.clouds()) + lines(node) >= len(cls.scans)
+        return all(len(collector.messages()) + lines(node) >= len(cls.scans)
                    for collector, node in ((cls.clouds, cls.nodes[0]),
                                            (cls.map_clouds, cls.nodes[1])))
 
@@ -129,7 +107,7 @@ class TestPublishCloud(unittest.TestCase):
                                       marker_xyz.astype(np.float32).astype(np.float64))
 
     def test_a_cloud_per_scan_with_the_markers_header_and_points(self):
-        markers, clouds = self.markers.messages(), self.clouds.clouds()
+        markers, clouds = self.markers.messages(), self.clouds.messages()
         placed = [scan for scan in self.scans
                   if not contract.stamp_in(scan.header.stamp, self.failed)]
         self.assertEqual(len(clouds), len(placed))
@@ -141,7 +119,7 @@ class TestPublishCloud(unittest.TestCase):
             self.assertEqual(cloud.header.stamp, scan.header.stamp)
 
     def test_the_accumulated_cloud_is_the_map(self):
-        clouds = self.map_clouds.clouds()
+        clouds = self.map_clouds.messages()
         expected_stamps = [self.scans[index].header.stamp for index, _ in self.expected_map]
         self.assertEqual([cloud.header.stamp for cloud in clouds], expected_stamps)
         self.assertEqual(self.map_markers.stamps(), expected_stamps)

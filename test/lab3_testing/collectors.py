@@ -1,12 +1,12 @@
 """The messages of a topic, in arrival order, and a /clock that the test itself drives."""
 import threading
-import time
 
 import rospy
 from rosgraph_msgs.msg import Clock
 
 from lab3_0036465831.ros_io.msgs import header_stamp, marker_points
-from lab3_testing.waiting import DEFAULT_TIMEOUT
+from lab3_testing.bags import as_time
+from lab3_testing.waiting import DEFAULT_TIMEOUT, wait_for
 
 
 class Collector:
@@ -151,17 +151,14 @@ class SimClock:
         Returns:
             The condition's value, or raises AssertionError naming ``what`` at the deadline.
         """
-        now = rospy.Time(start.secs, start.nsecs) if hasattr(start, 'secs') \
-            else rospy.Time.from_sec(start)
-        deadline = time.monotonic() + timeout
-        while True:
+        now = [as_time(start)]
+
+        def ticked():
             value = condition()
-            if value:
-                return value
-            if time.monotonic() > deadline:
-                raise AssertionError('timed out after %.0f s (sim time run on to %.2f s) '
-                                     'waiting for %s' % (timeout, now.to_sec(), what))
-            self.publisher.publish(Clock(clock=now))
-            now += rospy.Duration.from_sec(step)
-            self.run_on += step
-            time.sleep(interval)
+            if not value:
+                self.publisher.publish(Clock(clock=now[0]))
+                now[0] += rospy.Duration.from_sec(step)
+                self.run_on += step
+            return value
+        return wait_for(ticked, '%s (sim time run on from %.2f s)' % (what, now[0].to_sec()),
+                        timeout, interval)
