@@ -101,7 +101,7 @@ class Autopilot:
         command = Twist()
         command.linear.x = linear
         command.angular.z = angular
-        self.cmd_publisher.publish(command)
+        self.publish(command)
         if self.done:
             self.finish(elapsed)
 
@@ -112,6 +112,14 @@ class Autopilot:
         self.clock_subscriber.unregister()
         if self.exit_when_done:
             rospy.signal_shutdown('autopilot done')
+
+    def publish(self, command):
+        """Publish a command; quietly nothing when shutting down closed the topic."""
+        try:
+            self.cmd_publisher.publish(command)
+        except rospy.ROSException:
+            if not rospy.core.is_shutdown_requested():
+                raise
 
 
 if __name__ == '__main__':

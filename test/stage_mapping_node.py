@@ -3,7 +3,7 @@
 
 roslaunch runs stage.launch headless (``gui:=false``: unpaced, as fast as the machine
 allows) with ``record:=true`` on the 6 m x 4 m room of
-test/stage_testworld.py: the simulator, the autopilot, trajectory_visualization.py (fixed
+test/lab3_testing/stage_world.py: the simulator, the autopilot, trajectory_visualization.py (fixed
 frame odom) and laserscan_to_points.py (scan:=base_scan, accumulating every scan), and
 ``rosbag record -o <tmp>/stage_exploration /tf /base_scan``. When the autopilot is done the
 run ends by itself. Checked: the trajectory and the map are in ``odom`` (Stage's world
@@ -15,7 +15,6 @@ import glob
 import os
 import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -27,12 +26,13 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import stage_testworld  # noqa: E402
+from lab3_testing import stage_world as stage_testworld
 
 PACKAGE = 'lab3_0036465831'
 DURATION = 25.0   # sim seconds of driving
 ON_WALL = 0.05    # metres
+# The run's end is the autopilot's (sim time); the wall clock only bounds a hung run.
+LAUNCH_DEADLINE = 240.0
 
 
 class Latest:
@@ -70,7 +70,7 @@ class TestStageMapping(unittest.TestCase):
             launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL)
             try:
-                cls.returncode = launch.wait(DURATION * 2 + 60.0)
+                cls.returncode = launch.wait(LAUNCH_DEADLINE)
             except subprocess.TimeoutExpired:
                 launch.send_signal(signal.SIGINT)
                 launch.wait(20.0)
@@ -87,6 +87,7 @@ class TestStageMapping(unittest.TestCase):
     def test_run_ends_by_itself_when_the_autopilot_is_done(self):
         self.assertIsNotNone(self.returncode, 'roslaunch did not end:\n' + self.log[-3000:])
         self.assertIn('autopilot: done after', self.log)
+        self.assertNotIn('Traceback', self.log, 'shutting down must be quiet')
 
     def test_trajectory_is_in_odom_and_clear_of_the_walls(self):
         marker = self.trajectory.message

@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """rostest: scripts/stage_sim.py driven like the real stageros was, against its recordings.
 
-For each reference world (willow-erratic, simple_rps, open_field: test/stage_recordings.py)
-the test starts the simulator with its window's pacing (0.5x: the recordings ran at 1x),
-waits until the simulator's cmd_vel subscription has connected, then sends one Twist per
-/clock from the recordings' script (leaving out the first one where the recording lost
-it), calls reset_positions at t = 26 s and stops at t = 30 s. Its run starts on another
-clock than the recording's; its step s is compared with the recording's step s - shift.
+For each reference world (willow-erratic, simple_rps, open_field: see
+test/lab3_testing/stage_recordings.py) the test starts the simulator with its window's
+pacing (0.5x: the recordings ran at 1x), waits until the simulator's cmd_vel subscription
+has connected, then sends one Twist per /clock from the recordings' script (leaving out
+the first one where the recording lost it), calls reset_positions at t = 26 s and stops at
+t = 30 s. Its run starts on another clock than the recording's; its step s is compared
+with the recording's step s - shift.
 
 Checked, per world: the start pose (the world file's, in odom = Stage's world frame), the
 poses along the script at every step against the recording (within 5 cm and 0.02 rad), up
@@ -20,7 +21,6 @@ least 97 % within 5 cm).
 """
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -41,14 +41,13 @@ from lab3_0036465831.geometry import yaw_from_quaternion
 from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,  # noqa: E402
-                              read_recording, script, step_number)
-from trajectory_harness import wait_until  # noqa: E402
+from lab3_testing import paths
+from lab3_testing.stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,
+                                           read_recording, script, step_number)
+from lab3_testing.waiting import wait_for
 
 PACKAGE = 'lab3_0036465831'
-SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                         'scripts', 'stage_sim.py')
+SIMULATOR = paths.script('stage_sim.py')
 # Half the recordings' pace, so that a driver on a busy machine still answers each /clock
 # before the next step (the recordings' own ran at 1x with a window).
 SPEEDUP = 0.5
@@ -86,7 +85,11 @@ class ScriptedRun:
             [sys.executable, SIMULATOR, self.run.world, '_speedup:=%g' % SPEEDUP],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         self.subscribers.append(rospy.Subscriber('/clock', Clock, self.drive, queue_size=10))
-        self.finished = wait_until(lambda: self.done, DEADLINE)
+        try:
+            self.finished = wait_for(lambda: self.done, 'the run to reach t = %g s' % END_AFTER,
+                                     DEADLINE)
+        except AssertionError:
+            self.finished = False
         for subscriber in self.subscribers:
             subscriber.unregister()
         self.process.send_signal(signal.SIGINT)
