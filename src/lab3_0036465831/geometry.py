@@ -117,6 +117,20 @@ def yaw_from_quaternion(z: float, w: float) -> float:
     return 2.0 * math.atan2(z, w)
 
 
+def rpy_from_quaternion(rotation: Quaternion) -> Vector3:
+    """Return (roll, pitch, yaw) in radians of a unit (x, y, z, w) quaternion.
+
+    The fixed-axis x, y, z angles (``R = Rz(yaw) Ry(pitch) Rx(roll)``) that tf_echo prints
+    as "RPY". For a rotation about z alone, yaw is :func:`yaw_from_quaternion` wrapped to
+    (-pi, pi]; for any other (a laser mounted upside down) only this yaw is right.
+    """
+    x, y, z, w = rotation
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
 def quaternion_from_yaw(yaw: float) -> Quaternion:
     """Return the quaternion (x, y, z, w) of a rotation by ``yaw`` about z.
 

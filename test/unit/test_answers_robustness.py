@@ -124,7 +124,7 @@ def test_tf1_era_bag_with_a_long_chain(tmp_path, compression):
     assert '`base_link -> base_laser`, the composition of the fixed transforms' in text
     assert 'laserscan_to_points.py scan:=/base_scan\n' in text
     assert 'rosbag play --clock --start 2 old_robot.bag' in text
-    assert '`base_laser`, examined with' in text
+    assert '`/base_laser` (tf2 names this frame `base_laser`' in text  # as the header has it
     translation, rotation = _tf2_mount()
     line = next(line for line in text.splitlines() if line.startswith('- Translation'))
     values = [float(v) for v in line.split(': ')[1].strip('()').split(', ')]

@@ -8,10 +8,12 @@ still) and the JMBAG: every value and command line built from those, nothing typ
 from __future__ import annotations
 
 import math
+import shlex
 from typing import List, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.geometry import compose_transforms, yaw_from_quaternion
+from lab3_0036465831.core.planar import is_yaw_only
+from lab3_0036465831.geometry import compose_transforms, rpy_from_quaternion, yaw_from_quaternion
 from lab3_0036465831.reporting.package_info import (  # noqa: F401 (read here by tools)
     j_of, jmbag_from_package, package_name)
 from lab3_0036465831.reporting.bag_facts import SCAN_TYPE, BagFacts
@@ -61,8 +63,25 @@ def _static_mount(facts: BagFacts) -> Tuple[str, str, Transform, str]:
     return facts.robot_frame, facts.scan_frame, mount, source
 
 
-def _yaw_degrees(rotation: Sequence[float]) -> float:
-    return math.degrees(yaw_from_quaternion(rotation[2], rotation[3]))
+def _degrees(angle: float) -> str:
+    return _number(round(math.degrees(angle), 9))
+
+
+def _rotation_angles(rotation: Sequence[float]) -> str:
+    """The angles of a mount's rotation: its yaw, or roll, pitch and yaw as tf_echo has them.
+
+    The yaw 2 atan2(z, w) holds for a rotation about z alone; a laser mounted upside down
+    or tilted has a roll or pitch, and then only the RPY angles describe it.
+    """
+    if is_yaw_only(rotation[0], rotation[1]):
+        return '(yaw %s degrees)' % _degrees(yaw_from_quaternion(rotation[2], rotation[3]))
+    return '(roll %s, pitch %s, yaw %s degrees)' % tuple(
+        _degrees(angle) for angle in rpy_from_quaternion(tuple(rotation)))
+
+
+def _shell(word: str) -> str:
+    """A word of a command line, quoted if the shell would split or expand it."""
+    return shlex.quote(str(word))
 
 
 def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> List[str]:
@@ -76,8 +95,8 @@ def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> Lis
         'playing it:',
         '',
         '```',
-        'rosrun %s bag_tf_tree.py %s -o %s' % (package, facts.bag_name,
-                                               picture or 'tf_tree.png'),
+        'rosrun %s bag_tf_tree.py %s -o %s' % (package, _shell(facts.bag_name),
+                                               _shell(picture or 'tf_tree.png')),
         '```',
         '',
         'Its edges, as tf2 holds them once the bag has played to its end (rates over each '
@@ -95,6 +114,15 @@ def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> Lis
         lines.append('| `%s -> %s` | `%s` | %s | %s | %d |' % (
             edge.parent, edge.child, edge.broadcaster, rate, length, edge.count))
     return lines + ['']
+
+
+def _frame_id_words(facts: BagFacts) -> str:
+    """The scan header's frame id as recorded, and tf's name for it when that differs."""
+    header = facts.scan_header_frame_id or facts.scan_frame
+    if header == facts.scan_frame:
+        return '`%s`, examined with' % header
+    return ('`%s` (tf2 names this frame `%s`: it drops the leading `/` of tf1-era ids), '
+            'examined with' % (header, facts.scan_frame))
 
 
 def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_source: str,
@@ -124,6 +152,10 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
     stage_scan = stage.scan_topic.lstrip('/')
     stage_root = stage.root
     stage_robot = stage.robot_frame
+    # Command lines take each name as one shell word (frames and bags may have spaces).
+    bag_word, root_word, robot_word = _shell(bag), _shell(root), _shell(robot)
+    scan_word, stage_scan_word = _shell(scan_remap), _shell(stage_scan)
+    stage_root_word, stage_robot_word = _shell(stage_root), _shell(stage_robot)
     trajectory = 'rosrun %s trajectory_visualization.py' % package
     points = 'rosrun %s laserscan_to_points.py' % package
     lines = [
@@ -142,7 +174,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '',
         '```',
         'rosparam set use_sim_time true',
-        'rosbag play --clock --start %d %s' % (skip, bag),
+        'rosbag play --clock --start %d %s' % (skip, bag_word),
         'rosrun rqt_tf_tree rqt_tf_tree',
         '```',
         '',
@@ -164,22 +196,23 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '### b) The fixed transform between the vehicle base frame and the laser frame',
         '',
         '`%s -> %s`, %s; `rosrun tf tf_echo %s %s` shows it:'
-        % (parent, laser, mount_source, parent, laser),
+        % (parent, laser, mount_source, _shell(parent), _shell(laser)),
         '',
         '- Translation (x, y, z) [m]: %s' % _vector(mount.translation),
-        '- Rotation quaternion (x, y, z, w): %s (yaw %s degrees)'
-        % (_vector(mount.rotation), _number(round(_yaw_degrees(mount.rotation), 9))),
+        '- Rotation quaternion (x, y, z, w): %s %s'
+        % (_vector(mount.rotation), _rotation_angles(mount.rotation)),
         '',
         '### k) Trajectory visualization node for the bag',
         '',
         '```',
-        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root, robot),
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root_word, robot_word),
         '```',
         '',
         '### m) Trajectory visualization node for Stage',
         '',
         '```',
-        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, stage_root, stage_robot),
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s'
+        % (trajectory, stage_root_word, stage_robot_word),
         '```',
         '',
         'Stage\'s world frame is `%s` (tf %s); set it as the fixed frame in RViz too.'
@@ -220,7 +253,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '### d) angle_min of the first j messages',
         '',
         '```',
-        'rostopic echo -b %s -n %d %s/angle_min' % (bag, j, fer.scan_topic),
+        'rostopic echo -b %s -n %d %s' % (bag_word, j, _shell(fer.scan_topic + '/angle_min')),
         '```',
         '',
         '- angle_min = %s rad (%s degrees)'
@@ -240,8 +273,8 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         'The node subscribes to `scan`; remap it to the bag\'s topic:',
         '',
         '```',
-        '%s scan:=%s' % (points, scan_remap),
-        'rosbag play --clock %s' % bag,
+        '%s scan:=%s' % (points, scan_word),
+        'rosbag play --clock %s' % bag_word,
         '```',
         '',
         '(The Task 3 version, kept as `laserscan_to_points_task3.py`, runs with the same '
@@ -249,16 +282,16 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '',
         '### h) The frame id of the LaserScan messages',
         '',
-        '`%s`, examined with' % fer.scan_frame,
+        _frame_id_words(fer),
         '',
         '```',
-        'rostopic echo -b %s -n 1 %s/header/frame_id' % (bag, fer.scan_topic),
+        'rostopic echo -b %s -n 1 %s' % (bag_word, _shell(fer.scan_topic + '/header/frame_id')),
         '```',
         '',
         '### i) laserscan_to_points.py for Stage',
         '',
         '```',
-        '%s scan:=%s' % (points, stage_scan),
+        '%s scan:=%s' % (points, stage_scan_word),
         '```',
         '',
         '## Task 4: Mapping with known poses',
@@ -266,27 +299,28 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '### f) Points in the fixed frame, the bag',
         '',
         '```',
-        '%s scan:=%s _fixed_frame_id:=%s' % (points, scan_remap, root),
+        '%s scan:=%s _fixed_frame_id:=%s' % (points, scan_word, root_word),
         '```',
         '',
         '### h) The map from the bag (map_fer.png)',
         '',
         '```',
         'rosparam set use_sim_time true',
-        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root, robot),
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, root_word, robot_word),
         '%s scan:=%s _fixed_frame_id:=%s _accumulate_points:=true _accumulate_every_n:=50'
-        % (points, scan_remap, root),
-        'rosbag play --clock %s' % bag,
+        % (points, scan_word, root_word),
+        'rosbag play --clock %s' % bag_word,
         '```',
         '',
         '### h) The map from Stage (map_stage.png) and its recording',
         '',
         '```',
-        '%s _fixed_frame_id:=%s _robot_frame_id:=%s' % (trajectory, stage_root, stage_robot),
+        '%s _fixed_frame_id:=%s _robot_frame_id:=%s'
+        % (trajectory, stage_root_word, stage_robot_word),
         '%s scan:=%s _fixed_frame_id:=%s _accumulate_points:=true _accumulate_every_n:=1'
-        % (points, stage_scan, stage_root),
+        % (points, stage_scan_word, stage_root_word),
         'rosrun %s teleop_keyboard.py' % package,
-        'rosbag record -o stage_exploration /tf /%s' % stage_scan,
+        'rosbag record -o stage_exploration /tf %s' % _shell('/' + stage_scan),
         '```',
         '',
     ]

@@ -30,6 +30,9 @@ class BagFacts(NamedTuple):
         still_seconds: how long the robot frame stays put in the fixed frame at the start.
         duration: the bag's length in seconds.
         scan_topic_count: how many LaserScan topics the bag has.
+        scan_header_frame_id: the first scan's header.frame_id as recorded (what
+            ``rostopic echo`` prints: a tf1-era '/laser' for the tree's 'laser'); '' when
+            unknown, then ``scan_frame`` is meant.
     """
 
     bag_name: str
@@ -42,6 +45,7 @@ class BagFacts(NamedTuple):
     still_seconds: float
     duration: float
     scan_topic_count: int = 1
+    scan_header_frame_id: str = ''
 
     @property
     def parents(self) -> Dict[str, str]:
@@ -175,11 +179,13 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     angle_mins = []
     angle_increments = []
     scan_frame = None
+    header_frame_id = ''
     beam_count = 0
     for _, scan, _ in bag.read_messages(topics=[scan_topic]):
         if scan_frame is None:
             # tf1-era headers say '/laser' for the tree's 'laser'.
-            scan_frame = normalize_frame_id(scan.header.frame_id)
+            header_frame_id = scan.header.frame_id
+            scan_frame = normalize_frame_id(header_frame_id)
             beam_count = len(scan.ranges)
         angle_mins.append(scan.angle_min)
         angle_increments.append(scan.angle_increment)
@@ -187,7 +193,8 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
             break
     facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
                      tuple(angle_increments), beam_count, 0.0,
-                     bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)))
+                     bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)),
+                     header_frame_id)
     # The edge above the laser's rigid chain is the one that moves the robot.
     still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())
     return facts._replace(still_seconds=still)

@@ -1,0 +1,131 @@
+"""The answer sheet on bags no one here made: what it says must be what the tools show.
+
+Each bag is written here; the references are rosbag's own reading of the header (what
+``rostopic echo`` prints), tf's ``euler_from_quaternion`` (the RPY that ``tf_echo``
+prints) and the shell's own word splitting (``shlex``) of every command line.
+"""
+import math
+import re
+import shlex
+
+import pytest
+import rosbag
+import rospy
+from genpy.dynamic import generate_dynamic
+from tf.transformations import euler_from_quaternion, quaternion_from_euler
+from tf2_msgs.msg import TFMessage
+
+from lab3_0036465831.reporting import answers, bag_facts
+from lab3_0036465831.ros_io.msgs import laser_scan, planar_transform
+
+# tf1's message type: tf2_msgs/TFMessage's fields and md5sum under the old name.
+TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']
+JMBAG = '0036465801'  # j = 101
+SCANS = 110
+
+
+def _transform(stamp, parent, child, translation, rotation=(0.0, 0.0, 0.0, 1.0)):
+    transform = planar_transform(rospy.Time.from_sec(stamp), parent, child, *translation,
+                                 0.0)
+    q = transform.transform.rotation
+    q.x, q.y, q.z, q.w = rotation
+    return transform
+
+
+def _robot_bag(path, world='map', base='base_link', laser='laser', header_laser=None,
+               mount_rotation=(0.0, 0.0, 0.0, 1.0), tf_class=TFMessage):
+    """world -> base moving on /tf at 10 Hz, base -> laser on /tf_static, SCANS scans."""
+    with rosbag.Bag(path, 'w') as bag:
+        start = 50.0
+        bag.write('/tf_static', tf_class(transforms=[
+            _transform(start, base, laser, (0.1, -0.05, 0.3), mount_rotation)]),
+            rospy.Time.from_sec(start))
+        for tick in range(SCANS):
+            stamp = start + 0.1 * tick
+            bag.write('/tf', tf_class(transforms=[
+                _transform(stamp, world, base, (0.05 * tick, 0.0, 0.0))]),
+                rospy.Time.from_sec(stamp))
+            scan = laser_scan(rospy.Time.from_sec(stamp), header_laser or laser, [1.0] * 30,
+                              -1.0, 0.05, 0.1, 10.0)
+            bag.write('/scan', scan, rospy.Time.from_sec(stamp))
+
+
+def _sheet(path):
+    facts = bag_facts.read_bag_facts(path, answers.j_of(JMBAG))
+    return answers.render('lab3_' + JMBAG, JMBAG, facts, bag_facts.stage_conventions(),
+                          'the conventions')
+
+
+def _header_frame_id(path):
+    """The frame id of the first scan as rosbag reads it (rostopic echo prints this)."""
+    with rosbag.Bag(path) as bag:
+        for _, scan, _ in bag.read_messages(topics=['/scan']):
+            return scan.header.frame_id
+
+
+def _commands(text):
+    """Every line inside the sheet's ``` blocks."""
+    return re.findall(r'```\n(.*?)\n```', text, re.S)
+
+
+def test_tf1_scan_frame_id_is_answered_as_the_header_has_it(tmp_path):
+    """Task 3 h) asks for the header's frame id: a tf1-era '/laser' stays '/laser'."""
+    path = str(tmp_path / 'old_robot.bag')
+    _robot_bag(path, '/map', '/base_link', '/laser', tf_class=TF1_MESSAGE)
+    text = _sheet(path)
+    header = _header_frame_id(path)
+    assert header == '/laser'
+    section = text.split('### h) The frame id of the LaserScan messages')[1]
+    assert section.split('\n\n')[1].startswith('`%s`' % header)
+    # tf names the frame without the slash: the tree and tf_echo keep that name.
+    assert 'rosrun tf tf_echo base_link laser' in text
+
+
+def test_scan_frame_id_without_slash_is_unchanged(tmp_path):
+    path = str(tmp_path / 'robot.bag')
+    _robot_bag(path)
+    section = _sheet(path).split('### h) The frame id of the LaserScan messages')[1]
+    assert section.split('\n\n')[1] == '`laser`, examined with'
+
+
+@pytest.mark.parametrize('rpy', [(math.pi, 0.0, 0.0), (math.pi, 0.0, 0.5),
+                                 (0.1, -0.2, 0.7), (0.0, math.pi / 2 - 1e-3, -2.0)])
+def test_rolled_or_pitched_mount_has_the_rpy_tf_echo_shows(tmp_path, rpy):
+    """A laser mounted upside down (roll pi) or tilted: its yaw is not 2 atan2(z, w)."""
+    path = str(tmp_path / 'upside_down.bag')
+    rotation = tuple(quaternion_from_euler(*rpy))
+    _robot_bag(path, mount_rotation=rotation)
+    line = next(line for line in _sheet(path).splitlines()
+                if line.startswith('- Rotation quaternion'))
+    shown = re.search(r'\(roll (\S+), pitch (\S+), yaw (\S+) degrees\)', line)
+    assert shown, line
+    expected = [math.degrees(angle) for angle in euler_from_quaternion(rotation)]
+    assert [float(value) for value in shown.groups()] == pytest.approx(expected, abs=1e-6)
+
+
+def test_yaw_only_mount_keeps_the_assignments_yaw(tmp_path):
+    path = str(tmp_path / 'robot.bag')
+    _robot_bag(path, mount_rotation=(0.0, 0.0, math.sin(0.35), math.cos(0.35)))
+    line = next(line for line in _sheet(path).splitlines()
+                if line.startswith('- Rotation quaternion'))
+    assert line.endswith('(yaw %r degrees)' % round(math.degrees(0.7), 9))
+
+
+def test_command_lines_keep_odd_names_whole_in_the_shell(tmp_path):
+    """Frames and a bag named with spaces, quotes and shell characters: one word each."""
+    world, base, laser = 'wörld map', 'base "link"', "laser's $front&(1)"
+    path = str(tmp_path / 'my robot (1).bag')
+    _robot_bag(path, world, base, laser)
+    text = _sheet(path)
+    words = [shlex.split(line) for block in _commands(text) for line in block.splitlines()]
+    assert ['rosbag', 'play', '--clock', 'my robot (1).bag'] in words
+    assert ['rostopic', 'echo', '-b', 'my robot (1).bag', '-n', '101',
+            '/scan/angle_min'] in words
+    assert ['rosrun', 'lab3_' + JMBAG, 'trajectory_visualization.py',
+            '_fixed_frame_id:=' + world, '_robot_frame_id:=' + base] in words
+    assert ['rosrun', 'lab3_' + JMBAG, 'laserscan_to_points.py', 'scan:=/scan',
+            '_fixed_frame_id:=' + world] in words
+    tf_echo = re.search(r'`(rosrun tf tf_echo [^`]*)` shows it', text).group(1)
+    assert shlex.split(tf_echo) == ['rosrun', 'tf', 'tf_echo', base, laser]
+    # The plain names read as before.
+    assert '- Root (world) frame: `%s`' % world in text
