@@ -19,7 +19,7 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.errors import Lab3Error, interrupted_status, run_command
 from lab3_0036465831.reporting import tf_tree_picture
 
 PROG = 'bag_tf_tree.py'
@@ -51,9 +51,9 @@ def main(argv=None) -> int:
     except Lab3Error as err:
         print('%s: error: %s' % (PROG, err), file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM/SIGHUP through run_command
         print('%s: interrupted; no picture written' % PROG, file=sys.stderr)
-        return 130
+        return interrupted_status(err)
     print('%s: wrote %s: %d frames, %d edges, %d tree%s'
           % (PROG, output, len(picture.frames), len(picture.edges), len(picture.trees),
              '' if len(picture.trees) == 1 else 's'), file=sys.stderr)
@@ -61,4 +61,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, PROG))

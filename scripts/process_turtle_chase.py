@@ -18,7 +18,7 @@ import sys
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.core import chase
 from lab3_0036465831.reporting import chase_plot
-from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.errors import Lab3Error, interrupted_status, run_command
 from lab3_0036465831.reporting.progress import ProgressBar
 from lab3_0036465831.msg import ChaserStatus
 
@@ -173,10 +173,10 @@ def main(argv=None) -> int:
         progress.close()
         print('process_turtle_chase.py: error: %s' % err, file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM/SIGHUP through run_command
         progress.close()
         print('process_turtle_chase.py: interrupted; no output bag written', file=sys.stderr)
-        return 130
+        return interrupted_status(err)
     progress.close()
     for text in warnings:
         print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
@@ -188,4 +188,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'process_turtle_chase.py'))

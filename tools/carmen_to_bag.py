@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from lab3_0036465831.standins import carmen
-from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.errors import Lab3Error, run_command
 
 
 def _positive(text: str) -> float:
@@ -57,4 +57,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'carmen_to_bag.py'))

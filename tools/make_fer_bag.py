@@ -13,7 +13,7 @@ import os
 import sys
 
 from lab3_0036465831.standins.fer import mission
-from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.errors import Lab3Error, run_command
 
 DEFAULT_OUTPUT = os.path.join('data', 'fer-bc-ground-floor.bag')
 
@@ -48,4 +48,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'make_fer_bag.py'))

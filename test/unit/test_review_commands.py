@@ -1,0 +1,85 @@
+"""Commands stopped or misused as users do: kill, timeout, a closed terminal, bad numbers.
+
+A command stopped while it writes must leave no file behind, not even its temporary one,
+and end with one line, no traceback; an argument that would make it run forever is refused.
+"""
+import math
+import os
+import signal
+import subprocess
+import time
+
+import genpy
+import pytest
+import rosbag
+
+from lab3_0036465831.standins.turtlesim_model import pose_class
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+CHASE_SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
+CHASE_TOOL = os.path.join(REPO, 'tools', 'make_chase_bags.py')
+POSES = 100000  # a long chase: several seconds of processing on any machine
+
+
+@pytest.fixture(scope='module')
+def long_chase(tmp_path_factory):
+    """A bz2 chase bag of POSES chaser poses (and a target every 10th)."""
+    path = str(tmp_path_factory.mktemp('long') / 'long_chase.bag')
+    pose = pose_class()
+    with rosbag.Bag(path, 'w', compression='bz2') as bag:
+        for index in range(POSES):
+            stamp = genpy.Time.from_sec(10.0 + 0.016 * index)
+            bag.write('/turtle1/pose', pose(x=5.0 + math.cos(0.001 * index),
+                                            y=5.0 + math.sin(0.001 * index)), stamp)
+            if index % 10 == 0:
+                bag.write('/turtle2/pose', pose(x=5.0, y=5.0), stamp)
+    return path
+
+
+def _wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.02)
+    raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, what))
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
+    """kill, timeout (SIGTERM) or a closed terminal (SIGHUP) end it as Ctrl-C does."""
+    bag = str(tmp_path / 'chase.bag')
+    os.link(long_chase, bag)
+    process = subprocess.Popen([CHASE_SCRIPT, bag, '/turtle2/pose'], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, universal_newlines=True)
+
+    def temporary_files():
+        return [name for name in os.listdir(str(tmp_path)) if name.endswith('.tmp')]
+
+    try:
+        # The processed bag is being written under its temporary name.
+        _wait_for(lambda: temporary_files() and process.poll() is None, 120,
+                  'the processed bag to be written')
+        process.send_signal(signum)
+        stdout, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 128 + signum, stderr
+    assert stdout == ''
+    assert stderr.splitlines() == [
+        'process_turtle_chase.py: interrupted; no output bag written'], stderr
+    assert sorted(os.listdir(str(tmp_path))) == ['chase.bag']
+
+
+@pytest.mark.parametrize('duration', ['inf', 'nan', '0', '-5', 'soon'])
+def test_a_chase_recording_of_no_or_endless_length_is_refused(tmp_path, duration):
+    """--duration inf ran until the disk was full; 0 and -5 wrote an empty recording."""
+    result = subprocess.run(['/usr/bin/python3', CHASE_TOOL, '--kind', 'mouse', '--duration',
+                             duration, '--out-dir', str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
+    assert result.returncode == 2
+    assert 'argument --duration: ' in result.stderr.splitlines()[-1]
+    assert 'Traceback' not in result.stderr
+    assert os.listdir(str(tmp_path)) == []
