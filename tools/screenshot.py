@@ -22,15 +22,17 @@ RViz frame with a map.
 """
 import argparse
 import glob
+import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
 
 import numpy as np
 
-from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.errors import Lab3Error, run_command
 from lab3_0036465831.reporting import map_quality, package_info
 from lab3_0036465831.reporting.rviz_image import (FrameError, find_view, frame_stats,
                                                   load_png, map_frame_problems)
@@ -265,6 +267,32 @@ def check(paths):
     return failures
 
 
+def _positive(text):
+    """Parse a rate or a duration: a finite number above 0 (0 divided, inf never ended)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError('not a number: %r' % text) from None
+    if not (value > 0.0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError('must be a finite number above 0, got %s' % text)
+    return value
+
+
+def _set_aside(capture, log_dir):
+    """Move a rejected capture from beside the screenshot into the kept logs; return where.
+
+    The output's folder (media/) keeps only whole, accepted screenshots.
+    """
+    if not os.path.exists(capture):
+        return None
+    if not os.path.isdir(log_dir):
+        os.remove(capture)
+        return None
+    kept = os.path.join(log_dir, os.path.basename(capture).lstrip('.'))
+    shutil.move(capture, kept)
+    return kept
+
+
 def main(argv=None):
     """Parse the command line and take the screenshots."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
@@ -280,13 +308,13 @@ def main(argv=None):
         if name == 'fer':
             one.add_argument('--bag', default=os.path.join(TOP, 'data',
                                                            'fer-bc-ground-floor.bag'))
-            one.add_argument('--rate', type=float, default=10.0,
+            one.add_argument('--rate', type=_positive, default=10.0,
                              help='rosbag play rate (default 10)')
         else:
             # 75 s covers the world and keeps the recording under 4 MB (about 50 kB/s).
-            one.add_argument('--duration', type=float, default=75.0,
+            one.add_argument('--duration', type=_positive, default=75.0,
                              help='sim seconds of exploration (default 75)')
-            one.add_argument('--speedup', type=float, default=4.0,
+            one.add_argument('--speedup', type=_positive, default=4.0,
                              help='simulator speed-up (default 4)')
             one.add_argument('--world', default=DEFAULT_WORLD,
                              help='the Stage world to explore (default worlds/simple_rps.world)')
@@ -314,9 +342,15 @@ def main(argv=None):
             stats = runner(args, session)
     except (Lab3Error, OSError, subprocess.SubprocessError) as err:
         print('screenshot: %s' % err, file=sys.stderr)
+        kept = _set_aside(args.new_out, session.log_dir)
+        if kept:
+            _say('the rejected capture is %s' % kept)
         if os.path.isdir(session.log_dir):
             _say('the processes\' logs are in %s' % session.log_dir)
         return 1
+    except KeyboardInterrupt:
+        _set_aside(args.new_out, session.log_dir)
+        raise
     os.replace(args.new_out, args.out)
     print('Wrote %s: %d map points, trajectory of %d positions (%.1f m), in %.0f s'
           % (os.path.relpath(args.out), stats['map_points'], stats['trajectory_points'],
@@ -331,4 +365,4 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'screenshot'))
