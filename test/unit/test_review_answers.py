@@ -16,7 +16,7 @@ from tf.transformations import euler_from_quaternion, quaternion_from_euler
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.reporting import answers, bag_facts
-from lab3_0036465831.ros_io.msgs import laser_scan, planar_transform
+from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
 # tf1's message type: tf2_msgs/TFMessage's fields and md5sum under the old name.
 TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']
@@ -129,3 +129,49 @@ def test_command_lines_keep_odd_names_whole_in_the_shell(tmp_path):
     assert shlex.split(tf_echo) == ['rosrun', 'tf', 'tf_echo', base, laser]
     # The plain names read as before.
     assert '- Root (world) frame: `%s`' % world in text
+
+
+def _still_then_moving_bag(path, latched):
+    """/tf_static written first (latched or not), the robot still for 3 s, then moving."""
+    with rosbag.Bag(path, 'w') as bag:
+        start = 50.0
+        header = connection_header('/tf_static', TFMessage, '/static_publisher',
+                                   latching=latched)
+        bag.write('/tf_static', TFMessage(transforms=[
+            _transform(start, 'base_link', 'laser', (0.1, 0.0, 0.3))]),
+            rospy.Time.from_sec(start), connection_header=header)
+        for tick in range(SCANS):
+            stamp = start + 0.1 * tick
+            x = max(0.0, 0.1 * tick - 3.0)
+            bag.write('/tf', TFMessage(transforms=[_transform(stamp, 'map', 'base_link',
+                                                              (x, 0.0, 0.0))]),
+                      rospy.Time.from_sec(stamp))
+            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * 30,
+                                          -1.0, 0.05, 0.1, 10.0), rospy.Time.from_sec(stamp))
+
+
+def _latching_of(path):
+    """What rosbag play reads to decide whether to re-latch /tf_static."""
+    with rosbag.Bag(path) as bag:
+        return {connection.header.get('latching') for connection in bag._get_connections()
+                if connection.topic == '/tf_static'}
+
+
+def test_unlatched_tf_static_is_not_skipped_by_the_start_option(tmp_path):
+    """rosbag play --start drops a /tf_static that is not latched (measured: every scan
+    then fails with 'Tf exception: "laser" ... does not exist'): the sheet says so."""
+    path = str(tmp_path / 'unlatched.bag')
+    _still_then_moving_bag(path, latched=False)
+    assert _latching_of(path) == {b'0'}
+    text = _sheet(path)
+    assert 'rosbag play --clock --start 3 unlatched.bag' in text
+    note = next(line for line in text.splitlines() if 'not latched' in line)
+    assert '`--start`' in note and '`base_link -> laser`' in note
+    assert 'rosbag play --clock unlatched.bag' in text
+
+
+def test_latched_tf_static_needs_no_note(tmp_path):
+    path = str(tmp_path / 'latched.bag')
+    _still_then_moving_bag(path, latched=True)
+    assert _latching_of(path) == {b'1'}
+    assert 'not latched' not in _sheet(path)

@@ -116,6 +116,24 @@ def _tf_tree_words(package: str, facts: BagFacts, picture: Optional[str]) -> Lis
     return lines + ['']
 
 
+def _unlatched_static_words(facts: BagFacts, skip: int) -> List[str]:
+    """A warning when ``--start`` would drop the bag's fixed transforms, else nothing.
+
+    rosbag play re-sends the messages of a latched topic that --start skips; a /tf_static
+    recorded without ``latching: 1`` is skipped like any other topic, and the nodes then
+    never hear the transforms it carries.
+    """
+    static = [edge for edge in facts.tree.edges.values()
+              if edge.static and facts.tree.root_of(edge.child) == facts.root]
+    if skip <= 0 or facts.tf_static_latched is not False or not static:
+        return []
+    return ['This bag\'s `/tf_static` is not latched (its connection header lacks '
+            '`latching: 1`), so `--start` drops it and the nodes never hear %s: to run them, '
+            'play the bag from its start (`rosbag play --clock %s`).'
+            % (', '.join('`%s -> %s`' % (edge.parent, edge.child) for edge in static),
+               _shell(facts.bag_name)), '']
+
+
 def _frame_id_words(facts: BagFacts) -> str:
     """The scan header's frame id as recorded, and tf's name for it when that differs."""
     header = facts.scan_header_frame_id or facts.scan_frame
@@ -182,6 +200,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         % (fer.still_seconds, fer.duration),
         '`--start %d`.' % skip,
         '',
+    ] + _unlatched_static_words(fer, skip) + [
         '- Frames in the tree: %s' % ', '.join('`%s`' % f for f in fer.frames),
         '- Root (world) frame: `%s`' % root,
         '- Its child frame: %s' % ', '.join('`%s`' % f for f in fer.children(root)),

@@ -13,7 +13,8 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
-from lab3_0036465831.reporting.tf_tree import Edge, TfTree, Transform, read_tf_tree
+from lab3_0036465831.reporting.tf_tree import (
+    TF_STATIC_TOPIC, Edge, TfTree, Transform, read_tf_tree)
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
 
@@ -33,6 +34,9 @@ class BagFacts(NamedTuple):
         scan_header_frame_id: the first scan's header.frame_id as recorded (what
             ``rostopic echo`` prints: a tf1-era '/laser' for the tree's 'laser'); '' when
             unknown, then ``scan_frame`` is meant.
+        tf_static_latched: whether the bag's /tf_static is recorded as latched (rosbag play
+            re-sends a latched topic when --start skips its messages, and drops an
+            unlatched one); None when the bag has no /tf_static.
     """
 
     bag_name: str
@@ -46,6 +50,7 @@ class BagFacts(NamedTuple):
     duration: float
     scan_topic_count: int = 1
     scan_header_frame_id: str = ''
+    tf_static_latched: Optional[bool] = None
 
     @property
     def parents(self) -> Dict[str, str]:
@@ -194,10 +199,17 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
                      tuple(angle_increments), beam_count, 0.0,
                      bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)),
-                     header_frame_id)
+                     header_frame_id, _latched(bag.connections_on([TF_STATIC_TOPIC])))
     # The edge above the laser's rigid chain is the one that moves the robot.
     still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())
     return facts._replace(still_seconds=still)
+
+
+def _latched(connections) -> Optional[bool]:
+    """Whether every connection's header says ``latching: 1``; None for no connection."""
+    if not connections:
+        return None
+    return all(connection.header.get('latching') in (b'1', '1') for connection in connections)
 
 
 def _still_seconds(edge: Optional[Edge], start: float) -> float:
