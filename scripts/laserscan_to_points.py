@@ -10,6 +10,7 @@ from visualization_msgs.msg import Marker
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import make_points_marker
 from lab3_0036465831.ros_io.point_cloud import XYZCloud
+from lab3_0036465831.ros_io.publish_gate import PublishGate
 from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transform_points
 from lab3_0036465831.core.point_map import PointMap
 from lab3_0036465831.core.scan_geometry import ScanProjector
@@ -104,6 +105,10 @@ class LaserScanToPoints:
         # of wall time in a -r 20 replay).
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, tcp_nodelay=True)
         self.projector = ScanProjector()
+        # rospy closes its publishers on shutdown before is_shutdown() turns true; publishing
+        # through the gate, closed first by this hook, keeps Ctrl-C free of tracebacks.
+        self.publish_gate = PublishGate()
+        rospy.on_shutdown(self.publish_gate.close)
         # Task 4 e): persistent; its stamp starts at 0, earlier than any scan. Its points
         # are used as the list of Points (cleared, appended to), held as one numpy array
         # that is published in one write (ros_io.markers.ArrayMarker).
@@ -174,10 +179,10 @@ class LaserScanToPoints:
             # Task 4 e): only the latest scan is shown.
             self.points_marker.points.clear()
             self.points_marker.points.extend_xy(x, y)
-        self.points_publisher.publish(self.points_marker)
-        if self.cloud_publisher is not None:
+        self.publish_gate.publish(self.points_publisher, self.points_marker)
+        if self.cloud_publisher is not None and self.publish_gate.is_open:
             self.points_cloud.set_points(self.points_marker.header, self.points_marker.points.xyz)
-            self.cloud_publisher.publish(self.points_cloud)
+            self.publish_gate.publish(self.cloud_publisher, self.points_cloud)
 
     def _accumulate(self, x, y):
         """Append the new points to the map marker, within the optional extras' bounds."""
@@ -216,7 +221,7 @@ class LaserScanToPoints:
         if self.live_grid is not None:
             grid = self.live_grid.add(scan, pose)
             if grid is not None:
-                self.map_publisher.publish(grid)
+                self.publish_gate.publish(self.map_publisher, grid)
 
 
 if __name__ == '__main__':

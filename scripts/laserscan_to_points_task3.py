@@ -5,6 +5,7 @@ from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.markers import make_points_marker
+from lab3_0036465831.ros_io.publish_gate import PublishGate
 from lab3_0036465831.core.scan_geometry import ScanProjector
 
 POINT_SCALE = 0.04  # m
@@ -29,6 +30,10 @@ class LaserScanToPoints:
         """Set up the marker and the publisher, then subscribe."""
         self.projector = ScanProjector()
         self.points_marker = make_points_marker(POINT_SCALE, POINT_COLOR)
+        # rospy closes its publishers on shutdown before is_shutdown() turns true; publishing
+        # through the gate, closed first by this hook, keeps Ctrl-C free of tracebacks.
+        self.publish_gate = PublishGate()
+        rospy.on_shutdown(self.publish_gate.close)
         # One scan per marker: room for bursts (a busy RViz).
         self.points_publisher = rospy.Publisher('points', Marker, queue_size=100)
         self.scan_subscriber = rospy.Subscriber('scan', LaserScan, self.scan_callback,
@@ -42,7 +47,7 @@ class LaserScanToPoints:
         self.points_marker.header = scan.header
         self.points_marker.points.clear()
         self.points_marker.points.extend_xy(x, y)
-        self.points_publisher.publish(self.points_marker)
+        self.publish_gate.publish(self.points_publisher, self.points_marker)
 
 
 if __name__ == '__main__':

@@ -9,6 +9,7 @@ from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import ArrayMarker
+from lab3_0036465831.ros_io.publish_gate import PublishGate
 from lab3_0036465831.core.trajectory import path_publish_due, plan_trajectory_step
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
@@ -73,6 +74,10 @@ class TrajectoryVisualization:
         self.path_poses = []
         self.unpublished_path_poses = 0
 
+        # rospy closes its publishers on shutdown before is_shutdown() turns true; publishing
+        # through the gate, closed first by this hook, keeps Ctrl-C free of tracebacks.
+        self.publish_gate = PublishGate()
+        rospy.on_shutdown(self.publish_gate.close)
         self.marker_publisher = rospy.Publisher('robot_positions', Marker, queue_size=10)
         self.path_publisher = rospy.Publisher('robot_path', Path, queue_size=1, latch=True)
         # Task 2 g): reset=True keeps the timer alive when the clock jumps back.
@@ -102,7 +107,7 @@ class TrajectoryVisualization:
             # Task 2 g), h): a new Point object for every position.
             points.append(Point(*position))
             self.trajectory_marker.header = transform.header
-            self.marker_publisher.publish(self.trajectory_marker)
+            self.publish_gate.publish(self.marker_publisher, self.trajectory_marker)
             self.path_poses.append(self._pose_of(transform))
             self.unpublished_path_poses += 1
         if path_publish_due(self.unpublished_path_poses, step):
@@ -125,7 +130,7 @@ class TrajectoryVisualization:
         path.header = Header(stamp=self.trajectory_marker.header.stamp,
                              frame_id=self.trajectory_marker.header.frame_id)
         path.poses = list(self.path_poses)
-        self.path_publisher.publish(path)
+        self.publish_gate.publish(self.path_publisher, path)
         self.unpublished_path_poses = 0
 
 
