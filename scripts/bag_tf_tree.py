@@ -19,7 +19,8 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.errors import Lab3Error, interrupted_status, run_command
+from lab3_0036465831.cli import interrupted_status, run_command
+from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree_picture
 
 PROG = 'bag_tf_tree.py'

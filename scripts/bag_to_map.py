@@ -12,10 +12,10 @@ the map with the laser's trajectory drawn on it. Defaults: the bag's only LaserS
 the root of the laser's tf tree as the fixed frame, 0.05 m cells, every scan.
 """
 import argparse
-import math
 import os
 import sys
 
+from lab3_0036465831.cli import positive_number, run_command
 from lab3_0036465831.core.occupancy_grid import DEFAULT_CLEAR_RANGE
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import grid_files
@@ -23,16 +23,6 @@ from lab3_0036465831.reporting.progress import ProgressBar
 from lab3_0036465831.ros_io.bag_map import map_from_bag
 
 PROG = 'bag_to_map.py'
-
-
-def _positive_metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError('not a number: %r' % text) from None
-    if not (value > 0.0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError('must be a positive number of metres, not %s' % text)
-    return value
 
 
 def _count(text: str) -> int:
@@ -57,11 +47,11 @@ def main(argv=None) -> int:
                         help='the LaserScan topic (default: the bag\'s only one)')
     parser.add_argument('--fixed-frame', metavar='FRAME',
                         help='the map\'s frame (default: the root of the laser\'s tf tree)')
-    parser.add_argument('--resolution', type=_positive_metres, default=0.05, metavar='M',
+    parser.add_argument('--resolution', type=positive_number, default=0.05, metavar='M',
                         help='cell size in metres (default 0.05)')
     parser.add_argument('--every-n', type=_count, default=1, metavar='N',
                         help='use every N-th scan (default 1: every scan)')
-    parser.add_argument('--clear-range', type=_positive_metres, default=DEFAULT_CLEAR_RANGE,
+    parser.add_argument('--clear-range', type=positive_number, default=DEFAULT_CLEAR_RANGE,
                         metavar='M', help='how far a beam without a return clears free '
                                           'space (default %g m)' % DEFAULT_CLEAR_RANGE)
     args = parser.parse_args(argv)
@@ -96,4 +86,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, PROG))

@@ -18,7 +18,8 @@ import sys
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.core import chase
 from lab3_0036465831.reporting import chase_plot
-from lab3_0036465831.errors import Lab3Error, interrupted_status, run_command
+from lab3_0036465831.cli import interrupted_status, run_command
+from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting.progress import ProgressBar
 from lab3_0036465831.msg import ChaserStatus
 

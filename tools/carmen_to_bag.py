@@ -12,7 +12,8 @@ import argparse
 import sys
 
 from lab3_0036465831.standins import carmen
-from lab3_0036465831.errors import Lab3Error, run_command
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.errors import Lab3Error
 
 
 def _positive(text: str) -> float:

@@ -8,7 +8,6 @@ names them, the time derived from the seed) and prints its path. Run in the sour
 workspace (``bash tools/rosenv python3 tools/make_chase_bags.py ...``).
 """
 import argparse
-import math
 import os
 import sys
 from typing import Optional
@@ -19,7 +18,8 @@ import rosbag
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.msgs import connection_header
 from lab3_0036465831.standins import chase_recording
-from lab3_0036465831.errors import Lab3Error, run_command
+from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.errors import Lab3Error
 
 
 def write_chase_bag(path: str, kind: str, seed: int, duration: float,
@@ -54,24 +54,13 @@ def _publisher(topic: str, kind: str) -> str:
     return '/rosout_publisher'
 
 
-def _seconds(text: str) -> float:
-    """Parse a session length: a finite number of seconds above 0 (inf would never end)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError('not a number: %r' % text) from None
-    if not (value > 0.0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError('must be a finite number of seconds above 0, got %s'
-                                         % text)
-    return value
-
-
 def main(argv=None) -> int:
     """Run the tool; returns the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--kind', choices=chase_recording.SESSION_KINDS, required=True)
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--duration', type=_seconds, default=60.0, help='seconds (default 60)')
+    parser.add_argument('--duration', type=positive_number, default=60.0,
+                        help='seconds (default 60)')
     parser.add_argument('--out-dir', default='data')
     parser.add_argument('--target-type', choices=chase_recording.TARGET_TYPES,
                         help='message type of the mouse target (default turtlesim/Pose)')

@@ -22,7 +22,6 @@ RViz frame with a map.
 """
 import argparse
 import glob
-import math
 import os
 import re
 import shutil
@@ -32,7 +31,8 @@ import time
 
 import numpy as np
 
-from lab3_0036465831.errors import Lab3Error, run_command
+from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import map_quality, package_info
 from lab3_0036465831.reporting.rviz_image import (FrameError, find_view, frame_stats,
                                                   load_png, map_frame_problems)
@@ -267,17 +267,6 @@ def check(paths):
     return failures
 
 
-def _positive(text):
-    """Parse a rate or a duration: a finite number above 0 (0 divided, inf never ended)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError('not a number: %r' % text) from None
-    if not (value > 0.0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError('must be a finite number above 0, got %s' % text)
-    return value
-
-
 def _set_aside(capture, log_dir):
     """Move a rejected capture from beside the screenshot into the kept logs; return where.
 
@@ -308,13 +297,13 @@ def main(argv=None):
         if name == 'fer':
             one.add_argument('--bag', default=os.path.join(TOP, 'data',
                                                            'fer-bc-ground-floor.bag'))
-            one.add_argument('--rate', type=_positive, default=10.0,
+            one.add_argument('--rate', type=positive_number, default=10.0,
                              help='rosbag play rate (default 10)')
         else:
             # 75 s covers the world and keeps the recording under 4 MB (about 50 kB/s).
-            one.add_argument('--duration', type=_positive, default=75.0,
+            one.add_argument('--duration', type=positive_number, default=75.0,
                              help='sim seconds of exploration (default 75)')
-            one.add_argument('--speedup', type=_positive, default=4.0,
+            one.add_argument('--speedup', type=positive_number, default=4.0,
                              help='simulator speed-up (default 4)')
             one.add_argument('--world', default=DEFAULT_WORLD,
                              help='the Stage world to explore (default worlds/simple_rps.world)')

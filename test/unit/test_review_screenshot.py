@@ -22,7 +22,7 @@ def test_a_rate_or_duration_of_zero_negative_or_endless_is_refused(
     done = subprocess.run([sys.executable, TOOL, what, '--out', str(out), option, value],
                           capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
     assert done.returncode == 2
-    assert 'argument %s: must be a finite number above 0' % option in done.stderr
+    assert 'argument %s: must be a positive number (finite, above 0)' % option in done.stderr
     assert 'Traceback' not in done.stderr
     assert os.listdir(str(tmp_path)) == []
 
