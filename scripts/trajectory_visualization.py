@@ -9,6 +9,7 @@ from visualization_msgs.msg import Marker
 
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import ArrayMarker
+from lab3_0036465831.ros_io.publish_gate import PublishGate
 from lab3_0036465831.core.trajectory import path_publish_due, plan_trajectory_step
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
@@ -73,6 +74,10 @@ class TrajectoryVisualization:
         self.path_poses = []
         self.unpublished_path_poses = 0
 
+        # rospy closes its publishers on shutdown before is_shutdown() turns true; publishing
+        # through the gate, closed first by this hook, keeps Ctrl-C free of tracebacks.
+        self.publish_gate = PublishGate()
+        rospy.on_shutdown(self.publish_gate.close)
         self.marker_publisher = rospy.Publisher('robot_positions', Marker, queue_size=10)
         self.path_publisher = rospy.Publisher('robot_path', Path, queue_size=1, latch=True)
         # Task 2 g): reset=True keeps the timer alive when the clock jumps back.
@@ -102,8 +107,7 @@ class TrajectoryVisualization:
             # Task 2 g), h): a new Point object for every position.
             points.append(Point(*position))
             self.trajectory_marker.header = transform.header
-            if not _publish(self.marker_publisher, self.trajectory_marker):
-                return
+            self.publish_gate.publish(self.marker_publisher, self.trajectory_marker)
             self.path_poses.append(self._pose_of(transform))
             self.unpublished_path_poses += 1
         if path_publish_due(self.unpublished_path_poses, step):
@@ -126,20 +130,8 @@ class TrajectoryVisualization:
         path.header = Header(stamp=self.trajectory_marker.header.stamp,
                              frame_id=self.trajectory_marker.header.frame_id)
         path.poses = list(self.path_poses)
-        if _publish(self.path_publisher, path):
-            self.unpublished_path_poses = 0
-
-
-def _publish(publisher, message):
-    """Publish; return False when shutting down (Ctrl-C, roslaunch ending) closed the
-    topic under the publish, which must end the timer's thread quietly."""
-    try:
-        publisher.publish(message)
-    except rospy.ROSException:
-        if not rospy.core.is_shutdown_requested():
-            raise
-        return False
-    return True
+        self.publish_gate.publish(self.path_publisher, path)
+        self.unpublished_path_poses = 0
 
 
 if __name__ == '__main__':

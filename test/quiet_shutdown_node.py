@@ -8,7 +8,12 @@ nodes must end quietly however the interrupt falls:
 - both Task 2-4 nodes on a looping bag, accumulating every scan (a map marker per scan),
   interrupted with SIGINT once their markers flow, several times over;
 - launch/stage.launch (simulator, autopilot, both nodes) interrupted like Ctrl-C in its
-  terminal, every node's output on roslaunch's screen.
+  terminal, every node's output on roslaunch's screen;
+- each node stopped while a publish is under way, in the window made wide: rospy runs
+  the on_shutdown hooks, closes every publisher, then raises its shutdown flag; the window
+  is a few milliseconds (3 of 40 hand stops of the scan nodes hit it). The nodes run with a
+  sitecustomize that makes every publish wait 0.3 s first (one is under way when the
+  signal comes) and puts 1.5 s between closing the publishers and the flag.
 """
 import os
 import tempfile
@@ -25,7 +30,30 @@ from lab3_testing.processes import TRACEBACK, NodeUnderTest, roslaunch
 from lab3_testing.waiting import wait_for
 
 TRIALS = 4
-NOISE = (TRACEBACK, 'bad callback', 'Exception in thread', 'ROSException')
+NOISE = (TRACEBACK, 'bad callback', 'Exception in thread', 'ROSException', 'closed topic')
+WIDEN_THE_WINDOW = '''
+import time
+import rospy.topics
+_close_all = rospy.topics._TopicManager.close_all
+_publish = rospy.topics.Publisher.publish
+def _close_all_then_wait(self):
+    _close_all(self)
+    time.sleep(1.5)
+def _wait_then_publish(self, *args, **kwargs):
+    time.sleep(0.3)
+    return _publish(self, *args, **kwargs)
+rospy.topics._TopicManager.close_all = _close_all_then_wait
+rospy.topics.Publisher.publish = _wait_then_publish
+'''
+# name: (script, private parameters, the topic its markers come on, its input topic)
+WIDE_WINDOW_NODES = {
+    'task4': ('laserscan_to_points.py', {}, '/points', '/scan_front'),
+    'task4_map': ('laserscan_to_points.py',
+                  {'accumulate_points': True, 'accumulate_every_n': 1, 'publish_cloud': True,
+                   'grid_resolution': 0.1}, '/points', '/scan_front'),
+    'task3': ('laserscan_to_points_task3.py', {}, '/points', '/scan_front'),
+    'trajectory': ('trajectory_visualization.py', {}, '/robot_positions', '/tf'),
+}
 
 
 def noise(text):
@@ -44,6 +72,13 @@ class TestQuietShutdown(unittest.TestCase):
         scenarios.chain_bag(cls.bag_path, duration=3.0)
         cls.points = RawCollector('/points', Marker)
         cls.trajectory = RawCollector('/robot_positions', Marker)
+
+        site = os.path.join(cls.workdir.name, 'site')
+        os.makedirs(site)
+        with open(os.path.join(site, 'sitecustomize.py'), 'w') as stream:
+            stream.write(WIDEN_THE_WINDOW)
+        cls.wide_window_env = dict(os.environ)
+        cls.wide_window_env['PYTHONPATH'] = site + os.pathsep + os.environ.get('PYTHONPATH', '')
 
     @classmethod
     def tearDownClass(cls):
@@ -88,6 +123,40 @@ class TestQuietShutdown(unittest.TestCase):
                 launch.stop()
             output = launch.stdout_text() + launch.stderr_text()
             self.assertEqual(noise(output), [], launch.describe(60))
+
+    def stop_while_publishing(self, name):
+        script, params, topic, source = WIDE_WINDOW_NODES[name]
+        collector = RawCollector(topic, Marker)
+        node = NodeUnderTest(script, 'wide_window_' + name, params=params,
+                             remaps={'scan': '/scan_front'}, env=self.wide_window_env)
+        player = None
+        try:
+            graph.wait_for_subscriptions([node.name], [source])
+            # Not every node subscribes to every topic of the bag (Task 3 needs no tf).
+            player = bags.player(self.bag_path, '--loop', wait_for_subscribers=False)
+            # Publishing without pause now: each publish waits 0.3 s, scans keep coming.
+            wait_for(lambda: collector.count() >= 3, 'three markers from %s' % name)
+            node.interrupt()
+            status = node.stop()
+        finally:
+            node.stop()
+            collector.unregister()
+            if player is not None:
+                player.stop()
+        self.assertEqual(noise(node.stderr_text()), [], node.describe(40))
+        self.assertEqual(status, 0, node.describe())
+
+    def test_scan_node_stopped_while_publishing(self):
+        self.stop_while_publishing('task4')
+
+    def test_scan_node_with_map_cloud_and_grid_stopped_while_publishing(self):
+        self.stop_while_publishing('task4_map')
+
+    def test_task3_node_stopped_while_publishing(self):
+        self.stop_while_publishing('task3')
+
+    def test_trajectory_node_stopped_while_publishing(self):
+        self.stop_while_publishing('trajectory')
 
 
 if __name__ == '__main__':

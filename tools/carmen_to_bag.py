@@ -12,6 +12,7 @@ import argparse
 import sys
 
 from lab3_0036465831.standins import carmen
+from lab3_0036465831.cli import run_command
 from lab3_0036465831.errors import Lab3Error
 
 
@@ -57,4 +58,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'carmen_to_bag.py'))

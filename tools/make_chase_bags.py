@@ -18,6 +18,7 @@ import rosbag
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.msgs import connection_header
 from lab3_0036465831.standins import chase_recording
+from lab3_0036465831.cli import positive_number, run_command
 from lab3_0036465831.errors import Lab3Error
 
 
@@ -58,7 +59,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--kind', choices=chase_recording.SESSION_KINDS, required=True)
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--duration', type=float, default=60.0, help='seconds (default 60)')
+    parser.add_argument('--duration', type=positive_number, default=60.0,
+                        help='seconds (default 60)')
     parser.add_argument('--out-dir', default='data')
     parser.add_argument('--target-type', choices=chase_recording.TARGET_TYPES,
                         help='message type of the mouse target (default turtlesim/Pose)')
@@ -80,4 +82,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'make_chase_bags.py'))

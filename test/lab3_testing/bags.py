@@ -98,7 +98,13 @@ def play(path, *options, timeout=300.0, wait_for_subscribers=True):
                    stdout=subprocess.DEVNULL, check=True, timeout=timeout)
 
 
-def player(path, *options):
-    """Start ``rosbag play --clock`` (e.g. with --loop) as a child process; return it."""
-    return ChildProcess(['rosbag', 'play', '--clock', '--quiet', '--wait-for-subscribers']
-                        + list(options) + [path])
+def player(path, *options, wait_for_subscribers=True):
+    """Start ``rosbag play --clock`` (e.g. with --loop) as a child process; return it.
+
+    With ``wait_for_subscribers`` it waits for a subscriber on every topic of the bag (and
+    then ignores SIGINT until it has them: stopping it kills it).
+    """
+    command = ['rosbag', 'play', '--clock', '--quiet']
+    if wait_for_subscribers:
+        command.append('--wait-for-subscribers')
+    return ChildProcess(command + list(options) + [path])

@@ -115,6 +115,12 @@ class ChildProcess:
             deadline = time.monotonic() + 5.0
             while _session_alive(self.process.pid) and time.monotonic() < deadline:
                 time.sleep(0.05)
+            # Nothing of it may outlive the test (a `rosbag play --loop` left behind by its
+            # wrapper goes on publishing /clock into the next test).
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self._final = (self._read(self._stdout_path), self._read(self._stderr_path))
             shutil.rmtree(self._directory, ignore_errors=True)
             if self in _RUNNING:
@@ -152,13 +158,14 @@ class NodeUnderTest(ChildProcess):
     rosrun would do the same, but stops to ask when the workspace shows it twice.
     """
 
-    def __init__(self, script, name, params=None, remaps=None, args=()):
-        """Start the node with private parameters, remappings and more arguments."""
+    def __init__(self, script, name, params=None, remaps=None, args=(), env=None):
+        """Start the node with private parameters, remappings, more arguments and, when
+        given, its own environment."""
         self.name = '/' + name
         command = [paths.script(script), '__name:=%s' % name]
         command += ['_%s:=%s' % item for item in sorted((params or {}).items())]
         command += ['%s:=%s' % item for item in sorted((remaps or {}).items())]
-        super().__init__(command + list(args))
+        super().__init__(command + list(args), env=env)
 
 
 def without_read_override(command):
