@@ -74,9 +74,9 @@ class TestPublishCloud(unittest.TestCase):
         # exception:' line.
         SimClock().run_until(cls.answered, 'a cloud or a Tf exception per scan, each node',
                              start=bags.bag_span(cls.bag_path)[1])
-        cls.failed = contract.failed_stamps(cls.nodes[0].stdout_lines())
+        cls.failed = contract.failed_stamps(cls.nodes[0].stdout_lines(), cls.scans)
         cls.expected_map = cls.schedule.expected(
-            contract.failed_stamps(cls.nodes[1].stdout_lines()))
+            contract.failed_stamps(cls.nodes[1].stdout_lines(), cls.scans))
 
     @classmethod
     def answered(cls):

@@ -66,14 +66,15 @@ class TestFerMap(unittest.TestCase):
         cls.stamps = cls.collector.stamps()
         cls.final_map = cls.collector.last_points()
         cls.stdout = cls.node.stdout_lines()
-        cls.failed = contract.failed_stamps(cls.stdout)
+        cls.failed = contract.failed_stamps(cls.stdout, cls.scans)
         cls.mapped, cls.losses = contract.map_schedule(
             cls.references, EVERY_N, cls.final_map, cls.failed)
 
     @classmethod
     def done(cls):
+        failed = contract.failed_stamps(cls.node.stdout_lines(), cls.scans)
         return contract.schedule_finished(cls.references, EVERY_N, cls.collector.stamps(),
-                                          contract.failed_stamps(cls.node.stdout_lines()))
+                                          failed)
 
     @classmethod
     def tearDownClass(cls):

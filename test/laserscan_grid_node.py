@@ -90,9 +90,14 @@ class TestLiveGrid(unittest.TestCase):
             # sim time runs on until the last scheduled one is answered (a marker, or a
             # 'Tf exception:' line when its transform came too late).
             last_scan = cls.expected_processed(1 if run else 0)[-1][0].header.stamp
+
+            def answered():
+                failed = contract.failed_stamps(cls.node.stdout_lines()[lines_before:],
+                                                cls.scans)
+                return last_scan in cls.markers.stamps()[markers_before:] or \
+                    contract.stamp_in(last_scan, failed)
             clock.run_until(
-                lambda: last_scan in cls.markers.stamps()[markers_before:] or contract.stamp_in(
-                    last_scan, contract.failed_stamps(cls.node.stdout_lines()[lines_before:])),
+                answered,
                 'the last scheduled scan to be answered', start=bags.bag_span(cls.bag_path)[1])
             placed = set(cls.markers.stamps()[markers_before:])
             cls.processed.append([(scan, pose) for scan, pose

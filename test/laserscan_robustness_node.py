@@ -87,7 +87,7 @@ class TestRobustness(unittest.TestCase):
         stdout = self.node.stdout_lines()
         self.assertEqual(contract.output_problems(stdout, contract.laser_startup_lines(),
                                                   allowed=()), [])
-        failed = contract.failed_stamps(stdout)
+        failed = contract.failed_stamps(stdout, self.awkward_scans)
         placed = [scan for scan in self.awkward_scans
                   if not contract.stamp_in(scan.header.stamp, failed)]
         self.assertLessEqual(len(failed), 2, 'static transforms only: lookups seldom wait')

@@ -56,7 +56,7 @@ class TestTask4PerScan(unittest.TestCase):
             'a marker or a Tf exception for every scan', start=bags.bag_span(cls.bag_path)[1])
         cls.markers = cls.collector.messages()
         cls.stdout = cls.node.stdout_lines()
-        cls.failed = contract.failed_stamps(cls.stdout)
+        cls.failed = contract.failed_stamps(cls.stdout, cls.scans)
 
     @classmethod
     def tearDownClass(cls):

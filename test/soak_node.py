@@ -95,7 +95,7 @@ class TestSoak(unittest.TestCase):
         def done():
             lines = cls.laser.stdout_lines()[since:]
             answered = contract.schedule_finished(cls.references, EVERY_N, cls.points.stamps(),
-                                                  contract.failed_stamps(lines))
+                                                  contract.failed_stamps(lines, cls.scans))
             marker = cls.trajectory.last()
             return answered and marker is not None and all(
                 abs(a - b) <= TOLERANCE
@@ -132,7 +132,7 @@ class TestSoak(unittest.TestCase):
     @classmethod
     def record(cls, kind, lines, first, map_marker, trajectory, trajectory_markers):
         """Check one replay against the rule and keep its figures."""
-        failed = contract.failed_stamps(lines)
+        failed = contract.failed_stamps(lines, cls.scans)
         got = references.marker_xy(map_marker)
         try:
             mapped, losses = contract.map_schedule(cls.references, EVERY_N, got, failed,

@@ -58,19 +58,39 @@ def stamp_in(stamp, stamps):
     return any(abs((stamp - other).to_sec()) <= 1e-6 for other in stamps)
 
 
-def failed_stamps(lines):
+def failed_stamps(lines, scans=None):
     """Return the stamps of the scans whose lookups failed, from the node's stdout.
 
+    tf2 names the requested time in most of its exceptions, but not in "frame does not
+    exist": a lookup made before the frame was ever in the node's buffer (the first scans of
+    a bag can come before its first tf on a busy machine). A frame once in the buffer stays
+    until a restart clears it, and the node takes its scans in order, so such lines come
+    first in a run (the output from the start or from a restart line on) and are the run's
+    first scans: with ``scans`` (the bag's LaserScan messages, in order) they are counted
+    as those.
+
     Raises:
-        AssertionError for a 'Tf exception:' line that names no requested time (the rule
-        check needs to know which scan failed).
+        AssertionError for a 'Tf exception:' line that names no requested time where the
+        rule above cannot say which scan it was (no ``scans``, or after a named failure).
     """
     stamps = []
-    for line in tf_exception_lines(lines):
+    unnamed, named_in_run = 0, False
+    for line in lines:
+        if line == LASER_RESTART:
+            stamps.extend(scan.header.stamp for scan in (scans or [])[:unnamed])
+            unnamed, named_in_run = 0, False
+            continue
+        if not line.startswith(TF_EXCEPTION):
+            continue
         stamp = requested_stamp(line)
-        if stamp is None:
+        if stamp is not None:
+            stamps.append(stamp)
+            named_in_run = True
+        elif scans is None or named_in_run:
             raise AssertionError('a Tf exception naming no scan stamp: %r' % line)
-        stamps.append(stamp)
+        else:
+            unnamed += 1
+    stamps.extend(scan.header.stamp for scan in (scans or [])[:unnamed])
     return stamps
 
 
