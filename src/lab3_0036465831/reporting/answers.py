@@ -16,8 +16,9 @@ from lab3_0036465831.core.planar import is_yaw_only
 from lab3_0036465831.geometry import compose_transforms, rpy_from_quaternion, yaw_from_quaternion
 from lab3_0036465831.reporting.package_info import (  # noqa: F401 (read here by tools)
     j_of, jmbag_from_package, package_name)
-from lab3_0036465831.reporting.bag_facts import SCAN_TYPE, BagFacts
+from lab3_0036465831.reporting.bag_facts import BagFacts
 from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
+from lab3_0036465831.ros_io.bag_map import SCAN_TYPE
 
 
 def _number(value: float) -> str:

@@ -12,11 +12,10 @@ import os
 from typing import Dict, List, NamedTuple, Optional, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
+from lab3_0036465831.ros_io.bag_map import choose_scan_topic, scan_topics
+from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.reporting.tf_tree import (
     TF_STATIC_TOPIC, Edge, TfTree, Transform, read_tf_tree)
-
-SCAN_TYPE = 'sensor_msgs/LaserScan'
 
 
 class BagFacts(NamedTuple):
@@ -139,28 +138,6 @@ class BagFacts(NamedTuple):
         return list(zip(chain[:-1], chain[1:]))
 
 
-def _scan_topics(topics: dict) -> List[str]:
-    return sorted(name for name, info in topics.items() if info.msg_type == SCAN_TYPE)
-
-
-def _choose_scan_topic(bag_name: str, topics: dict, scan_topic: Optional[str]) -> str:
-    """Return the LaserScan topic: the one given, else the bag's only one."""
-    scan_topics = _scan_topics(topics)
-    if scan_topic is not None:
-        # Either spelling names a topic: 'scan_rear' is /scan_rear, as the bag may have it.
-        wanted = canonical_topic(scan_topic)
-        matches = [name for name in scan_topics if canonical_topic(name) == wanted]
-        if not matches:
-            raise Lab3Error('%s has no LaserScan topic %s; its LaserScan topics: %s'
-                            % (bag_name, wanted, ', '.join(scan_topics) or 'none'))
-        return matches[0]
-    if len(scan_topics) != 1:
-        raise Lab3Error('%s has %d LaserScan topics (%s); one expected (choose one with '
-                        '--scan-topic)'
-                        % (bag_name, len(scan_topics), ', '.join(scan_topics) or 'none'))
-    return scan_topics[0]
-
-
 def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
                 ) -> BagFacts:
     """Read the facts of an open ``rosbag.Bag``.
@@ -176,7 +153,7 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
             than ``count`` scans.
     """
     topics = bag.get_type_and_topic_info().topics
-    scan_topic = _choose_scan_topic(bag_name, topics, scan_topic)
+    scan_topic = choose_scan_topic(bag, bag_name, scan_topic)
     if topics[scan_topic].message_count < count:
         raise Lab3Error('%s has only %d messages on %s, fewer than j = %d'
                         % (bag_name, topics[scan_topic].message_count, scan_topic, count))
@@ -198,7 +175,7 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
             break
     facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
                      tuple(angle_increments), beam_count, 0.0,
-                     bag.get_end_time() - bag.get_start_time(), len(_scan_topics(topics)),
+                     bag.get_end_time() - bag.get_start_time(), len(scan_topics(bag)),
                      header_frame_id, _latched(bag.connections_on([TF_STATIC_TOPIC])))
     # The edge above the laser's rigid chain is the one that moves the robot.
     still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())

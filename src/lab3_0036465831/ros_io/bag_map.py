@@ -81,6 +81,9 @@ def scan_topics(bag) -> List[str]:
 def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
     """Return the scan topic: the one requested, else the bag's only LaserScan topic.
 
+    Either spelling names a topic ('scan_rear' is /scan_rear); the bag's own spelling is
+    returned.
+
     Raises:
         Lab3Error: the topic is not in the bag or carries another type; no LaserScan
             topic; several and none requested.
@@ -88,8 +91,9 @@ def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
     topics = scan_topics(bag)
     if requested is not None:
         wanted = canonical_topic(requested)
-        if wanted in topics:
-            return wanted
+        matches = [name for name in topics if canonical_topic(name) == wanted]
+        if matches:
+            return matches[0]
         others = {connection.datatype for connection in bag.connections
                   if canonical_topic(connection.topic) == wanted}
         if others:

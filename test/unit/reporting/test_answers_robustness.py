@@ -175,7 +175,7 @@ def test_several_laser_topics_need_scan_topic(tmp_path, capsys):
     assert '- Each scan has 40 measurements' in text
     assert tool.main(['--bag', path, '--output', out, '--jmbag', '0036465831',
                       '--scan-topic', '/nope']) == 1
-    assert 'no LaserScan topic /nope' in capsys.readouterr().err
+    assert 'has no topic /nope; its LaserScan topics' in capsys.readouterr().err
 
 
 @pytest.mark.parametrize('seed', range(5))
