@@ -15,7 +15,7 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.cli import positive_number, run_command, whole_number
 from lab3_0036465831.core.occupancy_grid import DEFAULT_CLEAR_RANGE
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import grid_files
@@ -23,16 +23,6 @@ from lab3_0036465831.reporting.progress import ProgressBar
 from lab3_0036465831.ros_io.bag_map import map_from_bag
 
 PROG = 'bag_to_map.py'
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError('not a whole number: %r' % text) from None
-    if value < 1:
-        raise argparse.ArgumentTypeError('must be at least 1, not %d' % value)
-    return value
 
 
 def main(argv=None) -> int:
@@ -49,7 +39,7 @@ def main(argv=None) -> int:
                         help='the map\'s frame (default: the root of the laser\'s tf tree)')
     parser.add_argument('--resolution', type=positive_number, default=0.05, metavar='M',
                         help='cell size in metres (default 0.05)')
-    parser.add_argument('--every-n', type=_count, default=1, metavar='N',
+    parser.add_argument('--every-n', type=whole_number(1), default=1, metavar='N',
                         help='use every N-th scan (default 1: every scan)')
     parser.add_argument('--clear-range', type=positive_number, default=DEFAULT_CLEAR_RANGE,
                         metavar='M', help='how far a beam without a return clears free '

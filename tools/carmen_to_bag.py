@@ -12,15 +12,8 @@ import argparse
 import sys
 
 from lab3_0036465831.standins import carmen
-from lab3_0036465831.cli import run_command
+from lab3_0036465831.cli import positive_number, run_command
 from lab3_0036465831.errors import Lab3Error
-
-
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError('must be positive, got %s' % text)
-    return value
 
 
 def main(argv=None) -> int:
@@ -28,12 +21,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('log', help='CARMEN log (.log or .log.gz)')
     parser.add_argument('output', help='bag to write')
-    parser.add_argument('--max-range', type=_positive, default=None,
+    parser.add_argument('--max-range', type=positive_number, default=None,
                         help='the no-return reading (default: detected, the largest '
                              'reading when it is frequent)')
     parser.add_argument('--angle-min-deg', type=float, default=-90.0,
                         help='angle of the first beam in degrees (default -90)')
-    parser.add_argument('--angle-increment-deg', type=_positive, default=None,
+    parser.add_argument('--angle-increment-deg', type=positive_number, default=None,
                         help='beam spacing in degrees (default: 180 degrees over the beams)')
     parser.add_argument('--topic', default='/scan_front', help='LaserScan topic')
     args = parser.parse_args(argv)

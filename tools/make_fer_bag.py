@@ -13,28 +13,18 @@ import os
 import sys
 
 from lab3_0036465831.standins.fer import mission
-from lab3_0036465831.cli import run_command
+from lab3_0036465831.cli import run_command, whole_number
 from lab3_0036465831.errors import Lab3Error
 
 DEFAULT_OUTPUT = os.path.join('data', 'fer-bc-ground-floor.bag')
-
-
-def _seed(text: str) -> int:
-    """Parse a random seed: numpy's generators take non-negative integers only."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError('not an integer: %r' % text) from None
-    if value < 0:
-        raise argparse.ArgumentTypeError('must be 0 or more, got %d' % value)
-    return value
 
 
 def main(argv=None) -> int:
     """Parse the command line, generate, report on stderr."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--output', default=DEFAULT_OUTPUT, help='bag to write')
-    parser.add_argument('--seed', type=_seed, default=3, help='random seed (noise, jitter)')
+    parser.add_argument('--seed', type=whole_number(0), default=3,
+                        help='random seed (noise, jitter; numpy takes 0 or more)')
     args = parser.parse_args(argv)
     try:
         summary = mission.generate(args.output, args.seed)

@@ -18,6 +18,19 @@ def positive_number(text: str) -> float:
     return value
 
 
+def whole_number(minimum: int) -> Callable[[str], int]:
+    """Return an argparse type: a whole number of at least ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError('not a whole number: %r' % text) from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError('must be %d or more, got %d' % (minimum, value))
+        return value
+    return parse
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM or SIGHUP, raised where the command is, as Ctrl-C raises KeyboardInterrupt."""
 

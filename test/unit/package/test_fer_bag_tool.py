@@ -5,7 +5,7 @@ import pytest
 import make_fer_bag
 
 
-@pytest.mark.parametrize('seed, match', [('-1', 'must be 0 or more'), ('x', 'not an integer')])
+@pytest.mark.parametrize('seed, match', [('-1', 'must be 0 or more'), ('x', 'not a whole number')])
 def test_bad_seed_is_refused_before_any_work(tmp_path, capsys, seed, match):
     out = tmp_path / 'fer.bag'
     with pytest.raises(SystemExit) as exit_info:
