@@ -16,7 +16,7 @@ from lab3_0036465831.core.planar import pose_from_transform, poses_equal, transf
 from lab3_0036465831.core.point_map import PointMap
 from lab3_0036465831.core.scan_geometry import ScanProjector
 from lab3_0036465831.core.occupancy_grid import optional_resolution
-from lab3_0036465831.ros_io.grid_msgs import LiveGrid
+from lab3_0036465831.ros_io.msgs import LiveGrid
 
 POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
