@@ -17,21 +17,8 @@ Sums of counts do not depend on the order of the scans, so scans are batched fre
 the map is the same cell for cell whether it is built scan by scan (the live node) or in
 batches (bag_to_map.py).
 
-How the misses are counted, and why no drawing library is needed. The region a scan
-crossed is a polygon: the laser, each beam's reach in turn (one cell short of its end
-point; ``clear_range`` for a beam without a return; the laser for one without a reading,
-unless it lies in a gap of at most MAX_BRIDGED_GAP, which is bridged at the nearer of its
-neighbours), and the laser again. Filling it cell by cell costs its area: on the FER
-stand-in bag about 67,000 cells per scan, over 10,000 scans. Instead each polygon edge adds
-+-1 at the cells where it crosses a row of cell centres (its winding number contribution,
-left to right), into one difference grid shared by all scans; one cumulative sum along the
-rows at the end turns it into the miss count of every cell. That costs the polygon's
-perimeter in rows, about 2,200 crossings per FER scan plus its 1,083 vertices, all done by
-numpy (``np.repeat``, ``np.bincount``) over chunks of scans, with no per-beam or per-cell
-Python. OpenCV's ``fillPoly`` or scikit-image's ``draw.polygon`` (the C alternatives in
-Debian) overwrite instead of add, so each scan would need its own canvas, filled and then
-added over its whole bounding box (about 250,000 cells per FER scan): more work than the
-crossings, and a large dependency (python3-opencv brings about 150 Debian packages).
+The misses are counted by the edge crossings of the region each scan crossed, without a
+drawing library: see :mod:`~lab3_0036465831.core.crossed_region`.
 """
 from __future__ import annotations
 
@@ -40,8 +27,9 @@ from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
+from lab3_0036465831.core.crossed_region import beam_reach, polygons, row_crossings
 from lab3_0036465831.core.planar import Pose, planar_rotation
-from lab3_0036465831.core.scan_geometry import ScanProjector, valid_beams
+from lab3_0036465831.core.scan_geometry import ScanProjector
 
 # OctoMap's defaults: a hit makes a cell 70 % likely occupied, a miss 40 %.
 HIT_PROBABILITY = 0.7
@@ -51,9 +39,6 @@ LOG_ODDS_MAX = 3.5    # p = 0.97
 # How far a beam without a return clears (m), like cartographer's missing_data_ray_length
 # (a no-return reading may come from glass or a black surface well inside range_max).
 DEFAULT_CLEAR_RANGE = 5.0
-# A gap of beams without a valid reading (grazing dropouts) at most this wide is bridged:
-# it is crossed up to the nearer of its two neighbours; a wider one is left alone.
-MAX_BRIDGED_GAP = math.radians(2.0)
 # map_saver's defaults (navigation/map_server): occupancy values 0..100; <= 25 free,
 # >= 65 occupied, anything else (and -1, unknown) unknown.
 FREE_THRESHOLD = 25
@@ -226,8 +211,9 @@ class OccupancyGridMap:
         linear = np.array([planar_rotation(pose) for _, pose in scans]) * scale
         origin = np.array([pose[:2] for _, pose in scans]) * scale
         cos, sin = self._unit_vectors(geometry)
-        hit, reach = self._reach(ranges, geometry)
-        polygon_x, polygon_y = _polygons(reach, cos, sin, linear, origin)
+        hit, reach = beam_reach(ranges, geometry.range_min, geometry.range_max,
+                                geometry.angle_increment, self.resolution, self.clear_range)
+        polygon_x, polygon_y = polygons(reach, cos, sin, linear, origin)
         # The hits lie within one cell of their polygon vertex (the reach stops one cell
         # short), so each polygon's box grown by two cells holds the scan.
         low_col = np.floor(polygon_x.min(axis=1)).astype(np.int64) - 2
@@ -262,27 +248,6 @@ class OccupancyGridMap:
             hit_x = (linear[:, 0:1] * local_x + linear[:, 1:2] * local_y + origin[:, 0:1])[hit]
             hit_y = (linear[:, 2:3] * local_x + linear[:, 3:4] * local_y + origin[:, 1:2])[hit]
         self._count_hits(hit_x, hit_y)
-
-    def _reach(self, ranges: np.ndarray, geometry: _Geometry
-               ) -> Tuple[np.ndarray, np.ndarray]:
-        """Return (hit mask, how far each beam crosses free space) of (S, N) ranges."""
-        range_max = geometry.range_max
-        hit = valid_beams(ranges, geometry.range_min, range_max)
-        with np.errstate(invalid='ignore'):
-            no_return = np.isposinf(ranges) | (ranges == 0.0)
-            if math.isfinite(range_max) and range_max > 0.0:
-                no_return |= (ranges >= range_max) & np.isfinite(ranges)
-        clear_to = self.clear_range
-        if math.isfinite(range_max) and range_max > 0.0:
-            clear_to = min(clear_to, range_max)
-        # Misses stop one cell short of an end point.
-        reach = np.where(hit, np.maximum(ranges - self.resolution, 0.0), 0.0)
-        reach[no_return] = clear_to
-        silent = ~(hit | no_return)
-        if silent.any():
-            _bridge_gaps(reach, silent,
-                         int(MAX_BRIDGED_GAP / abs(geometry.angle_increment)))
-        return hit, reach
 
     def _reserve(self, low_col: int, low_row: int, high_col: int, high_row: int) -> bool:
         """Widen the bounds the grid must cover to a box, unless that makes it too large."""
@@ -335,53 +300,19 @@ class OccupancyGridMap:
 
     def _count_misses(self, polygon_x: np.ndarray, polygon_y: np.ndarray,
                       anticlockwise: np.ndarray, window: Tuple[int, int, int, int]) -> None:
-        """Add the row crossings of every polygon edge to the difference grid.
+        """Add the row crossings of the polygons to the difference grid's ``window``.
 
-        Args:
-            polygon_x, polygon_y: (S, V) closed polygons, one a row, in lattice units (the
-                last vertex equals the first).
-            anticlockwise: (S,) whether each polygon goes round anticlockwise.
-            window: (low col, low row, high col, high row) of the grid cells holding them.
+        ``window`` is (low col, low row, high col, high row) of the grid cells holding them.
         """
         low_col, low_row, high_col, high_row = window
         # One column more than the window: crossings right of every cell centre in it.
         width = high_col - low_col + 1
         height = high_row - low_row
-        vertices = polygon_x.shape[1]
-        # An edge crosses the centre line of row k (y = k + 0.5) when k lies in
-        # [ceil(min(y0, y1) - 0.5), ceil(max(y0, y1) - 0.5)): half-open, so a vertex shared
-        # by two edges counts once. ``row_step`` is the signed count.
-        row_of = np.ceil(polygon_y - 0.5)
-        row_step = np.diff(row_of, axis=1).ravel()
-        edge = np.flatnonzero(row_step)
-        row_step = row_step[edge]
-        polygon = edge // (vertices - 1)
-        start = edge + polygon                     # the edge's first vertex
-        x0 = polygon_x.ravel()[start]
-        y0 = polygon_y.ravel()[start]
-        slope = (polygon_x.ravel()[start + 1] - x0) / (polygon_y.ravel()[start + 1] - y0)
-        first_row = row_of.ravel()[start] + np.minimum(row_step, 0.0)
-        # The first cell whose centre lies right of a crossing at x is floor(x + 0.5), and
-        # row r, column c of the window is cell r * width + c: along an edge, crossing k
-        # (row first_row + k) is floor(base + k * (width + slope)), one expression.
-        base = ((first_row - (self._row0 + low_row)) * width
-                + x0 + (first_row + 0.5 - y0) * slope + (0.5 - self._col0 - low_col))
-        stride = width + slope
-        # Seen from the cells to its right, a downward edge of an anticlockwise polygon
-        # enters it (+1) and an upward one leaves it (-1).
-        entering = (row_step < 0.0) == anticlockwise[polygon]
-        crossings = np.abs(row_step).astype(np.int64)
-        step = np.arange(int(crossings.sum()), dtype=np.float64) - np.repeat(
-            np.cumsum(crossings) - crossings, crossings)
-        # Every value is positive (inside the window), so truncating is the floor.
-        flat = (np.repeat(base, crossings)
-                + step * np.repeat(stride, crossings)).astype(np.int64)
-        weight = np.repeat(np.where(entering, 1.0, -1.0), crossings)
-        counts = np.bincount(flat, weights=weight, minlength=height * width)
+        counts = row_crossings(polygon_x, polygon_y, anticlockwise, self._col0 + low_col,
+                               self._row0 + low_row, width, height)
         window_steps = self._miss_steps[low_row:low_row + height, low_col:low_col + width]
         # Whole numbers: added as they are, without an int32 copy of the window first.
-        np.add(window_steps, counts.reshape(height, width), out=window_steps,
-               casting='unsafe')
+        np.add(window_steps, counts, out=window_steps, casting='unsafe')
 
     def _count_hits(self, hit_x: np.ndarray, hit_y: np.ndarray) -> None:
         """Find the cell of each end point (lattice units) for one hit each."""
@@ -441,62 +372,6 @@ class OccupancyGridMap:
         values = np.rint(probability * 100.0).astype(np.int8)
         values[~known] = UNKNOWN
         return values
-
-
-def _polygons(reach: np.ndarray, cos: np.ndarray, sin: np.ndarray, linear: np.ndarray,
-              origin: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Return the crossed regions' closed polygons, one a row, in lattice units.
-
-    Vertices: the laser, each beam's reach in turn, the laser again.
-
-    Args:
-        reach: (S, N) how far each beam crosses free space (m).
-        cos, sin: (N,) the beams' unit vectors in the laser frame.
-        linear: (S, 4) each laser plane's 2x2 map into the fixed frame, over the cell size.
-        origin: (S, 2) each laser's position, over the cell size.
-
-    Returns:
-        (S, N + 2) x and y.
-    """
-    scans, beams = reach.shape
-    local_x = np.zeros((scans, beams + 2))
-    local_y = np.zeros((scans, beams + 2))
-    np.multiply(reach, cos, out=local_x[:, 1:-1])
-    np.multiply(reach, sin, out=local_y[:, 1:-1])
-    polygon_x = local_x * linear[:, 0:1]
-    polygon_x += local_y * linear[:, 1:2]
-    polygon_x += origin[:, 0:1]
-    local_x *= linear[:, 2:3]
-    local_y *= linear[:, 3:4]
-    local_y += local_x
-    local_y += origin[:, 1:2]
-    return polygon_x, local_y
-
-
-def _bridge_gaps(reach: np.ndarray, silent: np.ndarray, widest: int) -> None:
-    """Let short runs of beams without a reading cross up to the nearer neighbour's reach.
-
-    Args:
-        reach: (S, N) reaches, changed in place.
-        silent: (S, N) True for the beams without a reading.
-        widest: the longest run (beams) that is bridged.
-    """
-    if widest < 1:
-        return
-    beams = reach.shape[1]
-    # Runs of silent beams in the flattened array, cut at the scans' ends.
-    edges = np.diff(np.pad(silent, ((0, 0), (1, 1))).astype(np.int8), axis=1)
-    run_scan, run_start = np.nonzero(edges == 1)
-    run_end = np.nonzero(edges == -1)[1]
-    inner = (run_start > 0) & (run_end < beams) & (run_end - run_start <= widest)
-    run_scan, run_start, run_end = run_scan[inner], run_start[inner], run_end[inner]
-    if run_scan.size == 0:
-        return
-    lengths = run_end - run_start
-    nearer = np.minimum(reach[run_scan, run_start - 1], reach[run_scan, run_end])
-    scan = np.repeat(run_scan, lengths)
-    beam = np.repeat(run_start - np.cumsum(lengths) + lengths, lengths) + np.arange(scan.size)
-    reach[scan, beam] = np.repeat(nearer, lengths)
 
 
 def crop_to_known(values: np.ndarray, info: GridInfo, border: int = 1
