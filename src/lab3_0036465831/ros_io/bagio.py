@@ -18,7 +18,7 @@ The API:
   ``get_type_and_topic_info(topic_filters=None)`` (``frequency`` is None),
   ``get_message_count(topic_filters=None)``, ``get_start_time()``, ``get_end_time()``,
   ``filename``, ``size``, ``close()``, and a ``with`` block. It also has ``connections``
-  (``bagformat.Connection``: id, topic, datatype, md5sum, msg_def, header, bag),
+  (``bagrecord.Connection``: id, topic, datatype, md5sum, msg_def, header, bag),
   ``connections_on(topics)``, ``check_every_chunk()`` (read it all, raise any damage) and
   ``recovery`` (None, or what was read of a bag without an index).
 - ``bag_connections(bag, topics)``, ``bag_topics(bag)``, ``count_messages(bag,
@@ -65,7 +65,7 @@ import genpy.dynamic
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io import bagformat, msgcheck
+from lab3_0036465831.ros_io import bagchunk, bagformat, bagrecord, msgcheck
 from lab3_0036465831.ros_io.frames import canonical_topic
 
 _TRIM_EVERY = 20000
@@ -89,7 +89,7 @@ class RawMessage(collections.namedtuple('RawMessage', _RAW_FIELDS)):
         md5sum: the type's md5sum.
         time: its record time (genpy.Time).
         data: the serialized message (bytes).
-        connection: its connection (``bagformat.Connection``).
+        connection: its connection (``bagrecord.Connection``).
     """
 
     __slots__ = ()
@@ -257,11 +257,11 @@ class BagReader:
             yield from stream
 
     def _read_chunk(self, chunk, wanted: dict, checkers: dict) -> list:
-        data = bagformat.read_chunk(self._file, self.filename, chunk)
-        contents = bagformat.parse_chunk(data, self.filename, chunk, self._index.connections,
+        data = bagchunk.read_chunk(self._file, self.filename, chunk)
+        contents = bagchunk.parse_chunk(data, self.filename, chunk, self._index.connections,
                                          wanted, checkers, tolerate_cut=chunk.size is None)
         if self.recovery is None:
-            bagformat.check_chunk_summary(self.filename, chunk, contents, wanted,
+            bagchunk.check_chunk_summary(self.filename, chunk, contents, wanted,
                                           self._index.connections)
         return contents.entries
 
@@ -327,7 +327,7 @@ class BagReader:
                         continue
                     problem = _check_bytes(checkers[connection.id], raw[1])
                     if problem is not None:
-                        raise bagformat.damaged(self.filename, 'a message on %s at %.9f s %s'
+                        raise bagrecord.damaged(self.filename, 'a message on %s at %.9f s %s'
                                                 % (topic, t.to_sec(), problem))
                     yield RawMessage(topic, connection.datatype, connection.md5sum,
                                      genpy.Time(t.secs, t.nsecs), raw[1], connection)
@@ -383,7 +383,7 @@ def _deserialize(path: str, connection, msg_class: type, message: RawMessage):
         return msg_class().deserialize(message.data)
     except (genpy.DeserializationError, struct.error, ValueError, TypeError,
             UnicodeDecodeError) as err:
-        raise bagformat.damaged(path, 'a %s message on %s at %.9f s does not deserialize: %s'
+        raise bagrecord.damaged(path, 'a %s message on %s at %.9f s does not deserialize: %s'
                                 % (connection.datatype, connection.topic,
                                    message.time.to_sec(), err)) from err
 

@@ -13,7 +13,7 @@ import rosbag
 from geometry_msgs.msg import Point
 from std_msgs.msg import String
 
-from lab3_0036465831.ros_io import bagformat, bagio
+from lab3_0036465831.ros_io import bagchunk, bagio
 from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 from lab3_testing.paths import REAL_DATA
@@ -154,8 +154,8 @@ def test_chunk_records_in_every_header_layout_and_connections_skipped():
         _record([(b'time', time), (b'conn', conn), (b'op', b'\x02')], b'other'),
         _record([(b'op', b'\x02'), (b'conn', conn), (b'time', time), (b'x', b'')], b'extra'),
     ])
-    info = bagformat.Chunk(4117, 4170, len(chunk), len(chunk), 'none', 0, 2 * 10**18, {3: 4})
-    contents = bagformat.parse_chunk(chunk, 'x.bag', info, {3: None}, {3: 0}, {})
+    info = bagchunk.Chunk(4117, 4170, len(chunk), len(chunk), 'none', 0, 2 * 10**18, {3: 4})
+    contents = bagchunk.parse_chunk(chunk, 'x.bag', info, {3: None}, {3: 0}, {})
     assert [entry[2:] for entry in contents.entries] == [
         (3, 1700000000, 5, data) for data in (b'python', b'c++', b'other', b'extra')]
     assert contents[1:] == ({3: 4}, 0, 1700000000 * 10**9 + 5, 1700000000 * 10**9 + 5,
