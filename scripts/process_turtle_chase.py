@@ -15,7 +15,7 @@ import os
 import struct
 import sys
 
-from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io import bagio, bagtypes, bagwrite
 from lab3_0036465831.core import chase
 from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.cli import interrupted_status, run_command
@@ -38,7 +38,7 @@ def _position_readers(connections) -> dict:
     for connection in connections:
         key = (connection.topic, connection.md5sum)
         if key not in readers:
-            readers[key] = chase.position_reader(bagio.message_class(connection),
+            readers[key] = chase.position_reader(bagtypes.message_class(connection),
                                                  connection.topic)
     return readers
 
@@ -53,7 +53,7 @@ class _PoseWriter:
 
     def __init__(self, out_bag, pose_connection) -> None:
         self._bag = out_bag
-        self._pose_class = bagio.message_class(pose_connection)
+        self._pose_class = bagtypes.message_class(pose_connection)
         self._pose_header = {'topic': OUTPUT_POSE_TOPIC, 'type': pose_connection.datatype,
                              'md5sum': pose_connection.md5sum,
                              'message_definition': pose_connection.msg_def}
@@ -68,7 +68,7 @@ class _PoseWriter:
                                               _STATUS_LAYOUT.pack(travelled, to_target),
                                               ChaserStatus._md5sum, ChaserStatus),
                         message.time, raw=True)
-        bagio.trim_write_index(self._bag)
+        bagwrite.trim_write_index(self._bag)
         return 2
 
 
@@ -132,7 +132,7 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
             raise Lab3Error('cannot write %s: a directory of that name is in the way'
                             % output_path)
         # A full disk is a Lab3Error too; the writer then removes its temporary file.
-        with bagio.atomic_bag_writer(output_path) as out_bag:
+        with bagwrite.atomic_bag_writer(output_path) as out_bag:
             messages = bagio.stream_raw_messages(
                 bag, chaser_connections + target_connections, progress)
             tracker, written = _follow_chase(messages, chaser_readers, target_readers,

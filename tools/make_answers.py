@@ -17,7 +17,7 @@ import sys
 from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.cli import run_command
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.reporting.output_file import atomic_output
+from lab3_0036465831.output_file import atomic_output
 
 TOP = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 # The pictures of the two tf trees beside the sheet (make tf-trees draws them).

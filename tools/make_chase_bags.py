@@ -15,7 +15,7 @@ from typing import Optional
 import genpy
 import rosbag
 
-from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io import bagwrite
 from lab3_0036465831.ros_io.msgs import connection_header
 from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.cli import positive_number, run_command
@@ -27,7 +27,7 @@ def write_chase_bag(path: str, kind: str, seed: int, duration: float,
                     compression: str = rosbag.Compression.NONE) -> int:
     """Simulate a chase session into the bag ``path``; return the number of messages."""
     count = 0
-    with bagio.atomic_bag_writer(path, compression) as bag:
+    with bagwrite.atomic_bag_writer(path, compression) as bag:
         headers = {}
         for record in chase_recording.simulate_chase(kind, seed, duration, target_type):
             header = headers.get(record.topic)
@@ -37,7 +37,7 @@ def write_chase_bag(path: str, kind: str, seed: int, duration: float,
             seconds, nanoseconds = divmod(record.time_ns, 1000000000)
             bag.write(record.topic, (record.datatype, record.data, record.md5sum, record.pytype),
                       genpy.Time(seconds, nanoseconds), raw=True, connection_header=header)
-            bagio.trim_write_index(bag)
+            bagwrite.trim_write_index(bag)
             count += 1
     return count
 

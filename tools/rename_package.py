@@ -10,6 +10,7 @@ Makefile's `rename` target regenerates the bags that carry the message type's na
 """
 import argparse
 import os
+import stat
 import subprocess
 import sys
 
@@ -18,6 +19,7 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'src'))
 
 from lab3_0036465831.errors import Lab3Error  # noqa: E402
+from lab3_0036465831.output_file import atomic_output  # noqa: E402
 from lab3_0036465831.reporting import package_info  # noqa: E402
 
 SKIP_DIRS = {'.git', '.ws', 'data', '__pycache__', '.pytest_cache'}
@@ -61,12 +63,10 @@ def rename(root, jmbag):
             text = data.decode('utf-8')
         except UnicodeDecodeError:
             continue
-        mode = os.stat(path).st_mode
-        tmp = path + '.rename-tmp'
-        with open(tmp, 'w', encoding='utf-8', newline='') as f:
+        mode = stat.S_IMODE(os.stat(path).st_mode)
+        with atomic_output(path, mode) as tmp, \
+                open(tmp, 'w', encoding='utf-8', newline='') as f:
             f.write(text.replace(old, new))
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
         changed += 1
     old_lib = os.path.join(root, 'src', old)
     if os.path.isdir(old_lib):

@@ -23,7 +23,7 @@ import numpy as np
 
 from lab3_0036465831.core.chase import ChaseTracker
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.reporting.output_file import atomic_output
+from lab3_0036465831.output_file import atomic_output
 from lab3_0036465831.standins.chase_recording import WORLD_SIZE
 
 FORMATS = ('png', 'svg', 'pdf')

@@ -20,7 +20,7 @@ import numpy as np
 
 from lab3_0036465831.core.occupancy_grid import GridInfo, classify
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.reporting.output_file import atomic_output
+from lab3_0036465831.output_file import atomic_output
 
 PGM_FREE = 254
 PGM_OCCUPIED = 0

@@ -20,6 +20,7 @@ import tempfile
 import zipfile
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.output_file import atomic_output
 from lab3_0036465831.reporting import package_info
 
 # What the assignment asks for, in the package's folders: (pattern, what it is).
@@ -283,9 +284,7 @@ def build(root, out_dir):
         raise SubmissionError('nothing to put into the archive from %s' % root)
     os.makedirs(out_dir, exist_ok=True)
     target = os.path.join(out_dir, pkg + '.zip')
-    fd, tmp = tempfile.mkstemp(prefix='.%s.' % pkg, suffix='.zip.tmp', dir=out_dir)
-    os.close(fd)
-    try:
+    with atomic_output(target) as tmp:
         with zipfile.ZipFile(tmp, 'w', zipfile.ZIP_DEFLATED) as archive:
             for rel in files:
                 full = os.path.join(root, rel)
@@ -298,8 +297,4 @@ def build(root, out_dir):
                 info.compress_type = compress
                 with open(full, 'rb') as f:
                     archive.writestr(info, f.read())
-        os.replace(tmp, target)
-    except BaseException:
-        os.unlink(tmp)
-        raise
     return target, len(files)

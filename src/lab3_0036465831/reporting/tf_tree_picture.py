@@ -15,7 +15,7 @@ import subprocess
 from typing import Callable, List, NamedTuple, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.reporting.output_file import atomic_output
+from lab3_0036465831.output_file import atomic_output
 from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Edge, TfTree, read_tf_tree
 
 DOT_PROGRAM = 'dot'

@@ -1,4 +1,4 @@
-"""Reading and writing bags safely: one clear error for a bad bag, never a half-written file.
+"""Reading bags safely: one clear error for a bad bag, never a traceback.
 
 Every bag reader of the package (process_turtle_chase.py, make_answers.py and the answer
 sheet, bag_to_map.py, the benches) opens bags here and nowhere else::
@@ -26,10 +26,9 @@ The API:
 - ``stream_raw_messages(bag, connections, progress=None)``: ``RawMessage``s (topic,
   datatype, md5sum, time, data, connection; checked against their type), in
   ``read_messages``' order.
-- ``message_class(connection)``, ``message_checker(connection)``: the genpy class of a
-  connection's type, built from the definition in the bag, and the check of its bytes.
-- ``atomic_bag_writer(path, compression='none')``: write a bag under a temporary name,
-  renamed into place when complete; ``trim_write_index(bag)`` keeps its memory flat.
+
+The genpy class of a connection's type and the check of its bytes come from ``bagtypes``;
+bags are written through ``bagwrite``.
 
 Errors: every problem with a bag is a ``Lab3Error`` whose text names the bag, what is wrong
 and where (a byte offset, a chunk, a connection), for the caller to print as one line:
@@ -57,18 +56,15 @@ import contextlib
 import os
 import struct
 import sys
-import tempfile
-from typing import Callable, Dict, Iterator, Optional, Sequence
+from typing import Callable, Iterator, Optional, Sequence
 
 import genpy
-import genpy.dynamic
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagchunk, bagformat, bagrecord, msgcheck
+from lab3_0036465831.ros_io.bagtypes import message_checker, message_class
 from lab3_0036465831.ros_io.frames import canonical_topic
-
-_TRIM_EVERY = 20000
 
 BagMessage = collections.namedtuple('BagMessage', 'topic message timestamp')
 BagMessageWithConnectionHeader = collections.namedtuple(
@@ -259,10 +255,10 @@ class BagReader:
     def _read_chunk(self, chunk, wanted: dict, checkers: dict) -> list:
         data = bagchunk.read_chunk(self._file, self.filename, chunk)
         contents = bagchunk.parse_chunk(data, self.filename, chunk, self._index.connections,
-                                         wanted, checkers, tolerate_cut=chunk.size is None)
+                                        wanted, checkers, tolerate_cut=chunk.size is None)
         if self.recovery is None:
             bagchunk.check_chunk_summary(self.filename, chunk, contents, wanted,
-                                          self._index.connections)
+                                         self._index.connections)
         return contents.entries
 
     def _stream_chunks(self, connections: Sequence, checkers: dict,
@@ -402,55 +398,6 @@ def _chunks_in_time_order(chunks: Sequence) -> bool:
     return True
 
 
-# Message types from the definitions in the bag.
-
-_CLASSES: Dict[tuple, tuple] = {}
-
-
-def _classes(connection) -> tuple:
-    """Return (the class, every class its definition makes, its checker), built once."""
-    key = (connection.datatype, connection.md5sum, connection.msg_def)
-    found = _CLASSES.get(key)
-    if found is not None:
-        return found
-    cannot = '%s: cannot decode the type %s of topic %s from its definition in the bag ' \
-        '(connection %d): ' % (connection.bag, connection.datatype, connection.topic,
-                               connection.id)
-    try:
-        classes = genpy.dynamic.generate_dynamic(connection.datatype, connection.msg_def)
-        msg_class = classes[connection.datatype]
-    # genpy compiles the definition into Python: a damaged one can fail in many ways.
-    except Exception as err:  # noqa: B902
-        text = str(err).splitlines()[0] if str(err).strip() else type(err).__name__
-        raise Lab3Error(cannot + text) from err
-    if connection.md5sum != '*' and msg_class._md5sum != connection.md5sum:
-        raise Lab3Error('%s: the definition of %s in the bag does not give its md5sum '
-                        '(connection %d on %s): it gives %s, the connection says %s (a damaged '
-                        'connection record, or a bag older than its message definitions)'
-                        % (connection.bag, connection.datatype, connection.id,
-                           connection.topic, msg_class._md5sum, connection.md5sum))
-    try:
-        checker = msgcheck.message_checker(connection.datatype, classes)
-    except Lab3Error as err:
-        raise Lab3Error(cannot + str(err)) from err
-    found = _CLASSES[key] = (msg_class, classes, checker)
-    return found
-
-
-def message_class(connection) -> type:
-    """Return the genpy class of a connection's type, built from the bag's definition.
-
-    Raises:
-        Lab3Error: the definition does not parse, or does not give the connection's md5sum.
-    """
-    return _classes(connection)[0]
-
-
-def message_checker(connection) -> msgcheck.Checker:
-    """Return the checker of a connection's serialized messages (see ``msgcheck``)."""
-    return _classes(connection)[2]
-
-
 # The functions bagio's callers use.
 
 def bag_connections(bag: BagReader, topics: Sequence[str]) -> list:
@@ -486,67 +433,3 @@ def stream_raw_messages(bag: BagReader, connections: Sequence,
         Lab3Error: a damaged chunk or message, or a definition that does not parse.
     """
     return bag.stream(connections, progress)
-
-
-# Writing.
-
-@contextlib.contextmanager
-def atomic_bag_writer(path: str, compression: str = rosbag.Compression.NONE):
-    """Write a bag under a temporary name beside ``path``; rename it there when complete.
-
-    If the block raises, the temporary file is removed and ``path`` is left as it was; an
-    OSError (a full disk, a file size limit) becomes a Lab3Error naming ``path``.
-
-    Args:
-        path: the bag to create or replace.
-        compression: rosbag compression ('none', 'bz2' or 'lz4').
-
-    Yields:
-        The open ``rosbag.Bag`` in write mode.
-    """
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise Lab3Error('output directory does not exist: %s' % directory)
-    try:
-        fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % os.path.basename(path),
-                                        suffix='.tmp', dir=directory)
-    except OSError as err:
-        raise Lab3Error('cannot write in %s: %s' % (directory, err.strerror)) from err
-    os.close(fd)
-    try:
-        bag = rosbag.Bag(tmp_path, 'w', compression=compression)
-        try:
-            yield bag
-        finally:
-            bag.close()
-        os.chmod(tmp_path, 0o644)
-        try:
-            os.replace(tmp_path, path)
-        except OSError as err:
-            raise Lab3Error('cannot write %s: %s' % (path, err.strerror)) from err
-    except BaseException as err:
-        with contextlib.suppress(OSError):
-            os.remove(tmp_path)
-        if isinstance(err, OSError):
-            raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
-        raise
-
-
-def trim_write_index(bag: rosbag.Bag, every: int = _TRIM_EVERY) -> None:
-    """Let a bag being written forget its in-memory index, so memory stays flat.
-
-    rosbag's writer keeps an index entry for each message written only to answer queries on
-    the open bag (it writes the file's index from per-chunk indexes). Call this after each
-    write; it clears the index every ``every`` messages. This is the one place the package
-    touches a private attribute of rosbag (``_connection_indexes``, a dict of lists): if
-    it is not that, nothing is trimmed and the bag is written all the same.
-    """
-    indexes = getattr(bag, '_connection_indexes', None)
-    if not isinstance(indexes, dict):
-        return
-    lists = list(indexes.values())
-    if not all(isinstance(index, list) for index in lists):
-        return
-    if sum(len(index) for index in lists) >= every:
-        for index in lists:
-            del index[:]

@@ -19,6 +19,7 @@ import time
 from typing import Callable, List, Optional, Sequence
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.output_file import atomic_output
 
 SCREEN = (1920, 1200)
 FIRST_DISPLAY = 71
@@ -245,6 +246,5 @@ class Session:
     def capture(self, window: str, out: str) -> None:
         """Write the window's pixels to out (PNG) atomically."""
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-        tmp = '%s.tmp.png' % out
-        self.run(['import', '-window', window, tmp], timeout=60)
-        os.replace(tmp, out)
+        with atomic_output(out) as tmp_path:
+            self.run(['import', '-window', window, tmp_path], timeout=60)

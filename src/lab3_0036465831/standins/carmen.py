@@ -25,7 +25,7 @@ import numpy as np
 
 from lab3_0036465831.standins.fer import mission
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io import bagwrite
 from lab3_0036465831.ros_io.frames import canonical_topic
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
 
@@ -231,7 +231,7 @@ def convert(log_path: str, bag_path: str, max_range: Optional[float] = None,
     """
     log = read_log(log_path)
     increment = None if angle_increment_deg is None else math.radians(angle_increment_deg)
-    with bagio.atomic_bag_writer(bag_path) as bag:
+    with bagwrite.atomic_bag_writer(bag_path) as bag:
         summary = write_bag(bag, log, max_range=max_range,
                             angle_min=math.radians(angle_min_deg),
                             angle_increment=increment, topic=topic)

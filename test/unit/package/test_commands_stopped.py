@@ -54,7 +54,7 @@ def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
                                stderr=subprocess.PIPE, universal_newlines=True)
 
     def temporary_files():
-        return [name for name in os.listdir(str(tmp_path)) if name.endswith('.tmp')]
+        return [name for name in os.listdir(str(tmp_path)) if '.tmp' in name]
 
     try:
         # The processed bag is being written under its temporary name.

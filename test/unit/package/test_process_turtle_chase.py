@@ -150,7 +150,7 @@ def test_both_session_kinds_print_and_write_exactly(sessions, kind):
     assert '%.2f' % travelled[-1] == result.stdout.splitlines()[3].split()[2]
     assert to_target[0] == -1.0 and to_target[-1] >= 0.0  # the target comes later
     assert digest(bag_path) == before  # the input is never modified
-    assert [f for f in os.listdir(directory) if f.endswith('.tmp')] == []
+    assert [f for f in os.listdir(directory) if '.tmp' in f] == []
 
 
 def test_absolute_and_nested_paths_are_printed_as_given(sessions, tmp_path):
@@ -295,7 +295,7 @@ def prepared_output(path):
 def assert_untouched(output, directory):
     with open(output, 'rb') as previous:
         assert previous.read() == b'previous result'
-    assert [f for f in os.listdir(str(directory)) if f.endswith('.tmp')] == []
+    assert [f for f in os.listdir(str(directory)) if '.tmp' in f] == []
 
 
 def test_a_directory_in_the_way_of_the_output(sessions, tmp_path):

@@ -8,7 +8,8 @@ import pytest
 import rosbag
 from std_msgs.msg import String
 
-from lab3_0036465831.ros_io.bagio import atomic_bag_writer, open_bag
+from lab3_0036465831.ros_io.bagio import open_bag
+from lab3_0036465831.ros_io.bagwrite import atomic_bag_writer
 from lab3_0036465831.errors import Lab3Error
 from lab3_testing.processes import without_read_override
 

@@ -13,7 +13,7 @@ import rosbag
 from geometry_msgs.msg import Point
 from std_msgs.msg import String
 
-from lab3_0036465831.ros_io import bagchunk, bagio
+from lab3_0036465831.ros_io import bagchunk, bagio, bagwrite
 from lab3_0036465831.standins import chase_recording
 from lab3_0036465831.errors import Lab3Error
 from lab3_testing.paths import REAL_DATA
@@ -167,7 +167,7 @@ def test_trimmed_writer_writes_a_complete_indexed_bag(tmp_path):
     with rosbag.Bag(path, 'w', chunk_threshold=4096) as bag:
         for index in range(5000):
             bag.write('/p' if index % 2 else '/q', Point(x=index), genpy.Time(100, index))
-            bagio.trim_write_index(bag, every=500)
+            bagwrite.trim_write_index(bag, every=500)
             assert sum(len(entries) for entries in bag._connection_indexes.values()) < 500
     with rosbag.Bag(path) as bag:
         assert bag.get_message_count() == 5000
@@ -254,7 +254,7 @@ def test_the_writer_index_trim_leaves_rosbag_alone_when_its_internals_differ(tmp
         bag._connection_indexes = _NotADict(bag._connection_indexes)
         for index in range(3000):
             bag.write('/p', Point(x=index), genpy.Time(100, index))
-            bagio.trim_write_index(bag, every=500)
+            bagwrite.trim_write_index(bag, every=500)
         assert sum(len(entries) for entries in bag._connection_indexes.values()) == 3000
     with bagio.open_bag(path) as bag:
         assert [m.x for _, m, _ in bag.read_messages()] == list(range(3000))

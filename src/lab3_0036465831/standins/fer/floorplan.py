@@ -16,12 +16,12 @@ at its north end, with two rooms east of it.
 from __future__ import annotations
 
 import json
-import os
 from typing import Iterable, List, Sequence, Tuple
 
 import numpy as np
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.output_file import atomic_output
 
 WALL = 'wall'
 GLASS = 'glass'
@@ -225,11 +225,9 @@ def save_floorplan(plan: FloorPlan, path: str, image: dict = None) -> None:
     description = plan.to_dict()
     if image is not None:
         description['image'] = image
-    tmp_path = path + '.tmp'
-    with open(tmp_path, 'w') as stream:
+    with atomic_output(path) as tmp_path, open(tmp_path, 'w') as stream:
         json.dump(description, stream, indent=1)
         stream.write('\n')
-    os.replace(tmp_path, path)
 
 
 def load_floorplan(path: str) -> FloorPlan:

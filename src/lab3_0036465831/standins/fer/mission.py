@@ -24,7 +24,8 @@ import numpy as np
 
 from lab3_0036465831.geometry import rotate_translate
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.output_file import atomic_output
+from lab3_0036465831.ros_io import bagwrite
 from lab3_0036465831.standins.fer import floorplan, raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
@@ -314,14 +315,14 @@ def generate(output: str, seed: int = 3) -> dict:
     started = time.monotonic()
     data = simulate(plan, trajectory, seed=seed)
     simulated = time.monotonic()
-    with bagio.atomic_bag_writer(output) as bag:
+    with bagwrite.atomic_bag_writer(output) as bag:
         count = write_bag(bag, data)
     written = time.monotonic()
     image, info = floorplan.render(plan)
     image_file = floorplan.image_path(output)
     info['file'] = os.path.basename(image_file)
-    image.save(image_file + '.tmp.png')
-    os.replace(image_file + '.tmp.png', image_file)
+    with atomic_output(image_file) as tmp_path:
+        image.save(tmp_path)
     floorplan.save_floorplan(plan, floorplan.floorplan_path(output), image=info)
     return {'messages': count, 'scans': data.scan_times.size,
             'duration': trajectory.duration, 'raycast_s': simulated - started,

@@ -1,18 +1,25 @@
-"""Writing an output file whole or not at all: a temporary name beside it, then a rename."""
+"""Writing an output file whole or not at all: a temporary name beside it, then a rename.
+
+Every command of the package writes its files through :func:`atomic_output` (bags, maps,
+images, the answer sheet, the submission archive, the renamed sources); with
+:func:`lab3_0036465831.cli.run_command` a SIGTERM or SIGHUP removes the temporary file
+as Ctrl-C does.
+"""
 import contextlib
 import os
 import tempfile
-from typing import Iterator
+from typing import Iterator, Optional
 
 from lab3_0036465831.errors import Lab3Error
 
 
 @contextlib.contextmanager
-def atomic_output(path: str) -> Iterator[str]:
+def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds.
 
     The block writes the temporary file (any way it likes: open it, or let a program write
     it). If the block raises, the temporary file is removed and ``path`` is left as it was.
+    The file gets ``mode`` (default: what a new file gets, 0o666 less the umask).
 
     Raises:
         Lab3Error: the folder does not exist, ``path`` is a directory, or the file cannot be
@@ -32,10 +39,12 @@ def atomic_output(path: str) -> Iterator[str]:
         raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
     try:
         yield tmp_path
-        # mkstemp makes the file private; give it the mode a new file gets.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)
+        if mode is None:
+            # mkstemp makes the file private; give it the mode a new file gets.
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp_path, mode)
         os.replace(tmp_path, path)
     except OSError as err:
         raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
