@@ -3,13 +3,17 @@
 The arena is 10 m x 8 m, drawn at 0.05 m per pixel: an outer wall, a partition from the
 north wall, a short wall from the west wall, a box, a round pillar, a small square block and
 a diagonal wall. worlds/simple_rps.world stretches it over ``size [10 8 0.5]`` centred on
-the origin. Run: python3 tools/make_stage_world.py [output.png]
+the origin. Run: bash tools/rosenv python3 tools/make_stage_world.py [output.png]
 """
 import os
 import sys
 
 import numpy as np
 from PIL import Image
+
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.output_file import atomic_output
 
 PIXEL = 0.05            # metres per pixel
 WIDTH, HEIGHT = 10.0, 8.0
@@ -51,10 +55,15 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     output = argv[0] if argv else os.path.join(root, 'worlds', 'simple_rps.png')
-    Image.fromarray(draw(), mode='L').save(output, optimize=True)
+    try:
+        with atomic_output(output) as tmp_path:
+            Image.fromarray(draw(), mode='L').save(tmp_path, format='PNG', optimize=True)
+    except Lab3Error as err:
+        print('make_stage_world.py: %s' % err, file=sys.stderr)
+        return 1
     print('wrote %s' % output)
     return 0
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_command(main, 'make_stage_world.py'))
