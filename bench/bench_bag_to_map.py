@@ -22,6 +22,10 @@ import sys
 import tempfile
 import time
 
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io.bag_map import choose_scan_topic
+
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
 PYTHON = '/usr/bin/python3'
@@ -49,13 +53,12 @@ def measure(command):
 
 
 def scan_topic(bag_path):
-    import rosbag
-    with rosbag.Bag(bag_path) as bag:
-        topics = bag.get_type_and_topic_info().topics
-    names = [name for name, info in topics.items() if info.msg_type == 'sensor_msgs/LaserScan']
-    if len(names) != 1:
-        raise SystemExit('%s: one LaserScan topic expected, found %s' % (bag_path, names))
-    return names[0]
+    """The bag's only LaserScan topic, chosen as bag_to_map.py chooses it."""
+    try:
+        with bagio.open_bag(bag_path) as bag:
+            return choose_scan_topic(bag, bag_path, None)
+    except Lab3Error as err:
+        raise SystemExit(str(err)) from None
 
 
 def main() -> int:
