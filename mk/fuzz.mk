@@ -7,4 +7,5 @@ FUZZ_COUNT ?= 1000
 FUZZ_FIRST_SEED ?= 0
 
 fuzz: setup ## fuzz the bag readers: FUZZ_COUNT (1000) damaged bags through process_turtle_chase.py; prints the counts
-	$(RUN) python3 test/bagfuzz.py --count $(FUZZ_COUNT) --first-seed $(FUZZ_FIRST_SEED)
+	@# the driver imports process_turtle_chase.py's main from scripts/
+	$(RUN) bash -c 'PYTHONPATH=scripts:$$PYTHONPATH exec python3 test/bagfuzz.py --count $(FUZZ_COUNT) --first-seed $(FUZZ_FIRST_SEED)'

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The project's fuzz test of its bag readers: process_turtle_chase.py on damaged bags.
 
-    bash tools/rosenv python3 test/bagfuzz.py [--count 1000] [--first-seed 0]
-        [--executable 5] [--timeout 30] [--keep DIR]
+    make fuzz FUZZ_COUNT=1000 FUZZ_FIRST_SEED=0
+    (or, in the sourced workspace with scripts/ on PYTHONPATH: python3 test/bagfuzz.py
+    [--count 1000] [--first-seed 0] [--executable 5] [--timeout 30] [--keep DIR])
 
 ``make fuzz`` runs it; test/unit/package/test_bag_fuzz.py runs a sample in ``make test``.
 
@@ -250,7 +251,8 @@ def fuzz(count: int, first_seed: int = 0, executable: int = 0, timeout: float = 
     work = work or tempfile.mkdtemp(prefix='bagfuzz_')
     try:
         bases = make_bases(work)
-        main = surgery.load_tool(surgery.SCRIPT).main
+        import process_turtle_chase  # scripts/ is on the path: test/conftest.py, make fuzz
+        main = process_turtle_chase.main
         results = []
         for seed in range(first_seed, first_seed + count + executable):
             base = bases[seed % len(bases)]

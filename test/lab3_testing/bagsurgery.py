@@ -5,7 +5,6 @@ walker here is written from the bag format 2.0 spec on its own (it shares no cod
 package's reader), and positions of chunks and the index come from rosbag itself.
 """
 import contextlib
-import importlib.util
 import io
 import os
 import signal
@@ -232,15 +231,6 @@ def leave_last_chunk_open(buf: bytearray, bag_layout: Layout) -> bytearray:
 
 
 # Running process_turtle_chase.py in this process -------------------------------------------
-
-def load_tool(path: str, name: Optional[str] = None):
-    """Import a script or tool of the package from its file."""
-    name = name or os.path.splitext(os.path.basename(path))[0]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 class Run(NamedTuple):
     """What one run of a command's main() did."""

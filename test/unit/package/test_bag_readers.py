@@ -21,6 +21,10 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_testing import bagsurgery as surgery
 
+import bench_laserscan
+import make_answers
+import screenshot
+
 TOP = surgery.TOP
 
 
@@ -69,18 +73,16 @@ def damage_a_scan(path):
 
 def test_scan_bag_reads_whole(tmp_path):
     """The bag the tests below damage is a good one before the damage."""
-    answers = surgery.load_tool(os.path.join(TOP, 'tools', 'make_answers.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     out = str(tmp_path / 'answers.md')
-    assert answers.make(path, out, jmbag='0036465831', stage_bag=path) and os.path.exists(out)
+    assert make_answers.make(path, out, jmbag='0036465831', stage_bag=path) and os.path.exists(out)
 
 
 def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
-    answers = surgery.load_tool(os.path.join(TOP, 'tools', 'make_answers.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
     out = tmp_path / 'answers.md'
-    assert answers.main(['--bag', path, '--stage-bag', path, '--output', str(out),
+    assert make_answers.main(['--bag', path, '--stage-bag', path, '--output', str(out),
                          '--jmbag', '0036465831']) == 1
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and re.match(r'make_answers\.py: ' + pattern, lines[0]), lines
@@ -88,28 +90,25 @@ def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
 
 
 def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys):
-    answers = surgery.load_tool(os.path.join(TOP, 'tools', 'make_answers.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     with open(path, 'r+b') as f:
         f.write(b'#ROSBAG V1.2\n')
-    assert answers.main(['--bag', path, '--output', str(tmp_path / 'a.md')]) == 1
+    assert make_answers.main(['--bag', path, '--output', str(tmp_path / 'a.md')]) == 1
     assert capsys.readouterr().err == ('make_answers.py: %s is a version 1.2 bag; this package '
                                        'reads version 2.0 bags, the format rosbag writes\n'
                                        % path)
 
 
 def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
-    bench = surgery.load_tool(os.path.join(TOP, 'bench', 'bench_laserscan.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
-    assert bench.main(['--bag', path, '--scans', '10', '--repeats', '1', '--no-replay',
+    assert bench_laserscan.main(['--bag', path, '--scans', '10', '--repeats', '1', '--no-replay',
                        '--no-live']) == 1
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and re.match(r'bench_laserscan\.py: ' + pattern, lines[0]), lines
 
 
 def test_the_screenshot_tool_refuses_a_damaged_bag(tmp_path):
-    screenshot = surgery.load_tool(os.path.join(TOP, 'tools', 'screenshot.py'))
     path = scan_bag(str(tmp_path / 'scans.bag'))
     with open(path, 'r+b') as f:
         f.truncate(os.path.getsize(path) - 30)

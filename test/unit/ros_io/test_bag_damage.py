@@ -20,7 +20,8 @@ from lab3_0036465831.standins import chase_recording
 
 from lab3_testing import bagsurgery as surgery
 
-CHASE = surgery.load_tool(surgery.SCRIPT)
+import process_turtle_chase
+
 CHASER = b'/turtle1/pose'
 
 
@@ -456,7 +457,7 @@ def test_damage_is_one_clear_line(tmp_path, compression, damage):
     bag.compression = compression
     pattern = damage(bag)
     bag.save()
-    assert_refused(surgery.run_main(CHASE.main, [bag.path, surgery.TARGET_TOPIC]), bag.path,
+    assert_refused(surgery.run_main(process_turtle_chase.main, [bag.path, surgery.TARGET_TOPIC]), bag.path,
                    pattern)
 
 
@@ -485,7 +486,7 @@ def test_fixed_size_message_of_the_wrong_size(tmp_path, payload, pattern):
     pose = chase_recording.pose_class()
     path = _write_with_payload(str(tmp_path / 'chase.bag'), '/turtle2/pose', pose,
                                [_pose_bytes(1.0), payload, _pose_bytes(2.0)])
-    assert_refused(surgery.run_main(CHASE.main, [path, '/turtle2/pose']), path,
+    assert_refused(surgery.run_main(process_turtle_chase.main, [path, '/turtle2/pose']), path,
                    r'is damaged: the message at byte \d+ \(in the chunk at byte 4117\) ' + pattern)
 
 
@@ -515,7 +516,7 @@ def _serialize(message):
 def test_variable_size_message_that_does_not_fit(tmp_path, payload, pattern):
     path = _write_with_payload(str(tmp_path / 'chase.bag'), '/target', PoseStamped,
                                [_pose_stamped_bytes(), payload])
-    assert_refused(surgery.run_main(CHASE.main, [path, '/target']), path,
+    assert_refused(surgery.run_main(process_turtle_chase.main, [path, '/target']), path,
                    r'the message at byte \d+ \(in the chunk at byte 4117\) \(connection 1\) '
                    r'does not fit its type: ' + pattern)
 

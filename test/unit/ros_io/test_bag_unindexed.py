@@ -19,7 +19,8 @@ from lab3_0036465831.ros_io import bagio
 
 from lab3_testing import bagsurgery as surgery
 
-CHASE = surgery.load_tool(surgery.SCRIPT)
+import process_turtle_chase
+
 
 
 def complete_bag(tmp_path, compression='none'):
@@ -65,7 +66,7 @@ def killed(tmp_path, buf, name='killed.bag.active'):
 
 
 def run(path):
-    result = surgery.run_main(CHASE.main, [path, surgery.TARGET_TOPIC])
+    result = surgery.run_main(process_turtle_chase.main, [path, surgery.TARGET_TOPIC])
     assert result.traceback is None, result.traceback
     return result
 
