@@ -83,7 +83,7 @@ def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
     pattern = damage_a_scan(path)
     out = tmp_path / 'answers.md'
     assert make_answers.main(['--bag', path, '--stage-bag', path, '--output', str(out),
-                         '--jmbag', '0036465831']) == 1
+                              '--jmbag', '0036465831']) == 1
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and re.match(r'make_answers\.py: ' + pattern, lines[0]), lines
     assert sorted(os.listdir(str(tmp_path))) == ['scans.bag']
@@ -102,8 +102,8 @@ def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys):
 def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
-    assert bench_laserscan.main(['--bag', path, '--scans', '10', '--repeats', '1', '--no-replay',
-                       '--no-live']) == 1
+    assert bench_laserscan.main(['--bag', path, '--scans', '10', '--repeats', '1',
+                                 '--no-replay', '--no-live']) == 1
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and re.match(r'bench_laserscan\.py: ' + pattern, lines[0]), lines
 

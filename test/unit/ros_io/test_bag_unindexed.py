@@ -22,7 +22,6 @@ from lab3_testing import bagsurgery as surgery
 import process_turtle_chase
 
 
-
 def complete_bag(tmp_path, compression='none'):
     path = surgery.write_chase_bag(str(tmp_path / ('complete-%s.bag' % compression)),
                                    compression)
