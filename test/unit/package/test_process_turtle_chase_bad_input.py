@@ -1,0 +1,260 @@
+"""process_turtle_chase.py on bad input: one clear line on stderr, no traceback, no partial
+or clobbered output; and small hand-made chases whose statistics are computed by hand.
+"""
+import os
+import re
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+
+import genpy
+import numpy as np
+import pytest
+import rosbag
+from geometry_msgs.msg import Twist
+
+from lab3_0036465831.standins import chase_recording
+from lab3_testing.processes import without_read_override
+from lab3_testing.chase_runs import (GENERATOR, PYTHON, SCRIPT, check_processed_bag, digest,
+                                     expected_stdout, independent_expectation, run_script)
+
+
+def assert_one_line_error(result, pattern, status=1):
+    assert result.returncode == status
+    assert result.stdout == ''
+    assert 'Traceback' not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert re.search(pattern, lines[0]), lines[0]
+
+
+@pytest.mark.parametrize('args', [[], ['only_a.bag'], ['a.bag', '/turtle2/pose', 'extra']])
+def test_wrong_number_of_arguments(args):
+    result = run_script(*args)
+    assert result.returncode == 2
+    assert result.stdout == ''
+    assert result.stderr.startswith(
+        'usage: process_turtle_chase.py [-h] [--plot OUT.png] bag target_topic')
+
+
+def write_bag(path, messages):
+    with rosbag.Bag(str(path), 'w') as bag:
+        for topic, message, seconds in messages:
+            bag.write(topic, message, genpy.Time.from_sec(seconds))
+    return str(path)
+
+
+def chaser_pose(x, y):
+    return chase_recording.pose_class()(x=x, y=y)
+
+
+def prepared_output(path):
+    """Put a previous processed bag in place; the failing run must leave it alone."""
+    output = str(path)[:-4] + '_processed.bag'
+    with open(output, 'wb') as previous:
+        previous.write(b'previous result')
+    return output
+
+
+def assert_untouched(output, directory):
+    with open(output, 'rb') as previous:
+        assert previous.read() == b'previous result'
+    assert [f for f in os.listdir(str(directory)) if f.endswith('.tmp')] == []
+
+
+def test_a_directory_in_the_way_of_the_output(sessions, tmp_path):
+    bag_path = str(tmp_path / 'chase.bag')
+    shutil.copyfile(sessions['mouse'], bag_path)
+    os.mkdir(bag_path[:-4] + '_processed.bag')
+    assert_one_line_error(run_script(bag_path, '/mouse/pose'), 'a directory of that name')
+    assert sorted(os.listdir(str(tmp_path))) == ['chase.bag', 'chase_processed.bag']
+
+
+def _small_file_size_limit():
+    """In the child: files may not grow past 64 KB, as on a full disk (EFBIG, no signal)."""
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+
+
+def test_full_disk_leaves_no_partial_output(sessions, tmp_path):
+    bag_path = str(tmp_path / 'chase.bag')
+    shutil.copyfile(sessions['second_turtle'], bag_path)
+    output = prepared_output(bag_path)
+    result = subprocess.run([SCRIPT, bag_path, '/turtle2/pose'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, universal_newlines=True, timeout=120,
+                            preexec_fn=_small_file_size_limit)
+    assert_one_line_error(result, r'cannot write .*chase_processed\.bag: File too large')
+    assert_untouched(output, tmp_path)
+
+
+def test_missing_bag(tmp_path):
+    result = run_script(str(tmp_path / 'nothing.bag'), '/turtle2/pose')
+    assert_one_line_error(result, r'error: no such file: .*nothing\.bag')
+    assert os.listdir(str(tmp_path)) == []
+
+
+def test_directory_instead_of_a_bag(tmp_path):
+    (tmp_path / 'folder.bag').mkdir()
+    assert_one_line_error(run_script(str(tmp_path / 'folder.bag'), '/t'), 'is a directory')
+
+
+def test_empty_file(tmp_path):
+    bag_path = tmp_path / 'empty.bag'
+    bag_path.write_bytes(b'')
+    output = prepared_output(bag_path)
+    assert_one_line_error(run_script(str(bag_path), '/t'), r'empty \(0 bytes\)')
+    assert_untouched(output, tmp_path)
+
+
+def test_not_a_bag(tmp_path):
+    bag_path = tmp_path / 'notes.bag'
+    bag_path.write_text('these are my notes, not a recording\n' * 50)
+    output = prepared_output(bag_path)
+    assert_one_line_error(run_script(str(bag_path), '/t'), r'notes\.bag is not a bag file')
+    assert_untouched(output, tmp_path)
+
+
+def test_unreadable_bag(sessions, tmp_path):
+    bag_path = tmp_path / 'locked.bag'
+    shutil.copyfile(sessions['mouse'], str(bag_path))
+    bag_path.chmod(0)
+    # Without root's read override, so that the mode binds in CI (root) too.
+    result = subprocess.run(without_read_override([SCRIPT, str(bag_path), '/mouse/pose']),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            universal_newlines=True, timeout=120)
+    assert_one_line_error(result, 'permission denied')
+
+
+def test_unindexed_bag_left_by_a_killed_recorder(tmp_path):
+    recording = str(tmp_path / 'recording.bag')
+    killed = tmp_path / 'killed.bag'
+    bag = rosbag.Bag(recording, 'w', chunk_threshold=1024)
+    for index in range(300):
+        bag.write('/turtle1/pose', chaser_pose(index * 0.01, 1.0), genpy.Time(100, index))
+    bag.flush()
+    shutil.copyfile(recording, str(killed))
+    bag.close()
+    before = digest(str(killed))
+    result = run_script(str(killed), '/turtle2/pose')
+    assert result.returncode == 0, result.stderr
+    warnings = result.stderr.splitlines()
+    assert len(warnings) == 2, result.stderr  # the bag's, and the absent target topic's
+    assert re.match(r'process_turtle_chase.py: warning: .*killed\.bag has no index \(its '
+                    r'recorder was stopped before it closed the bag\): read 300 messages',
+                    warnings[0])
+    assert result.stdout.splitlines()[3] == 'Covered distance: 2.99 TurtleSim units'
+    assert digest(str(killed)) == before  # read, never repaired in place
+
+
+def test_bag_without_the_chaser_pose(tmp_path):
+    bag_path = write_bag(tmp_path / 'no_chaser.bag',
+                         [('/turtle2/pose', chaser_pose(1, 1), 100 + i) for i in range(5)])
+    output = prepared_output(bag_path)
+    result = run_script(bag_path, '/turtle2/pose')
+    assert_one_line_error(result, r'has no /turtle1/pose messages.*topics in it: /turtle2/pose')
+    assert_untouched(output, tmp_path)
+
+
+def test_target_of_a_type_without_a_position(tmp_path):
+    bag_path = write_bag(tmp_path / 'twist.bag',
+                         [('/turtle1/pose', chaser_pose(1, 1), 100),
+                          ('/turtle1/cmd_vel', Twist(), 100.5),
+                          ('/turtle1/pose', chaser_pose(2, 1), 101)])
+    output = prepared_output(bag_path)
+    result = run_script(bag_path, '/turtle1/cmd_vel')
+    assert_one_line_error(result, 'geometry_msgs/Twist, which has no x and y')
+    assert_untouched(output, tmp_path)
+
+
+def test_target_type_with_a_broken_definition(tmp_path):
+    bag_path = str(tmp_path / 'broken.bag')
+    with rosbag.Bag(bag_path, 'w') as bag:
+        bag.write('/turtle1/pose', chaser_pose(1, 1), genpy.Time(100))
+        bag.write('/target', chaser_pose(2, 2), genpy.Time(101), connection_header={
+            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': chase_recording.POSE_MD5SUM,
+            'message_definition': 'this is no message definition'})
+    output = prepared_output(bag_path)
+    assert_one_line_error(run_script(bag_path, '/target'),
+                          'cannot decode the type turtlesim/Pose of topic /target')
+    assert_untouched(output, tmp_path)
+
+
+def test_damaged_bag_leaves_no_output(tmp_path, sessions):
+    bag_path = tmp_path / 'damaged.bag'
+    subprocess.run([PYTHON, GENERATOR, '--kind', 'second_turtle', '--seed', '9', '--duration',
+                    '8', '--out-dir', str(tmp_path / 'src'), '--compression', 'bz2'], check=True,
+                   stdout=subprocess.PIPE)
+    source = os.path.join(str(tmp_path / 'src'), os.listdir(str(tmp_path / 'src'))[0])
+    shutil.copyfile(source, str(bag_path))
+    with rosbag.Bag(str(bag_path)) as bag:
+        header = bag._chunk_headers[bag._chunks[-1].pos]
+    with open(str(bag_path), 'r+b') as bag_file:
+        bag_file.seek(header.data_pos + header.compressed_size // 2)
+        bag_file.write(b'\xff' * 256)
+    output = prepared_output(bag_path)
+    assert_one_line_error(run_script(str(bag_path), '/turtle2/pose'),
+                          r'damaged\.bag is damaged: the bz2 chunk at byte \d+ '
+                          r'(does not decompress|decompresses to)')
+    assert_untouched(output, tmp_path)
+
+
+def test_target_topic_absent_warns_and_every_status_is_minus_one(sessions, tmp_path):
+    bag_path = str(tmp_path / 'chase.bag')
+    shutil.copyfile(sessions['second_turtle'], bag_path)
+    result = run_script(bag_path, '/turtle3/pose')
+    assert result.returncode == 0
+    warning = result.stderr.strip().splitlines()
+    assert len(warning) == 1 and 'Traceback' not in result.stderr
+    assert re.search(r'warning: topic /turtle3/pose is not in .*every distance_to_target is -1',
+                     warning[0])
+    expected = independent_expectation(bag_path, '/turtle3/pose')
+    assert np.all(expected['to_target'] == -1.0)
+    output = bag_path[:-4] + '_processed.bag'
+    assert result.stdout.splitlines() == expected_stdout(bag_path, '/turtle3/pose', expected,
+                                                         output)
+    check_processed_bag(output, expected)
+
+
+def test_one_single_chaser_pose(tmp_path):
+    bag_path = write_bag(tmp_path / 'single.bag', [('/turtle2/pose', chaser_pose(4, 5), 99.5),
+                                                   ('/turtle1/pose', chaser_pose(1, 1), 100)])
+    result = run_script(bag_path, '/turtle2/pose')
+    assert result.returncode == 0
+    assert result.stdout.splitlines()[3:] == [
+        'Covered distance: 0.00 TurtleSim units',
+        'Average velocity: 0.00 TurtleSim units/s',
+        'Chase session duration: 0.00 s',
+        'Wrote 2 messages to %s_processed.bag' % bag_path[:-4]]
+    assert re.search(r'warning: the chase session lasts 0 s \(1 chaser pose\)', result.stderr)
+    with rosbag.Bag(bag_path[:-4] + '_processed.bag') as bag:
+        (status,) = [m for _, m, _ in bag.read_messages(topics=['/chaser/status'])]
+    assert (status.distance_travelled, status.distance_to_target) == (0.0, 5.0)
+
+
+def test_hand_computed_chase(tmp_path):
+    """A tiny chase worked out by hand: 3-4-5 steps, targets arriving between poses."""
+    bag_path = write_bag(tmp_path / 'hand.bag', [
+        ('/turtle1/pose', chaser_pose(1, 1), 10.0),   # no target yet: -1
+        ('/turtle2/pose', chaser_pose(4, 5), 10.5),
+        ('/turtle1/pose', chaser_pose(4, 5), 11.0),   # travelled 5, on the target: 0
+        ('/turtle2/pose', chaser_pose(4, 9), 11.5),
+        ('/turtle1/pose', chaser_pose(7, 9), 14.0),   # travelled 10, 3 from the target
+    ])
+    result = run_script(bag_path, 'turtle2/pose')  # a relative topic name works too
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines()[1:6] == [
+        'Target pose topic: turtle2/pose',
+        'Chaser turtle statistics:',
+        'Covered distance: 10.00 TurtleSim units',
+        'Average velocity: 2.50 TurtleSim units/s',
+        'Chase session duration: 4.00 s']
+    with rosbag.Bag(bag_path[:-4] + '_processed.bag') as bag:
+        statuses = [(t.to_sec(), m.distance_travelled, m.distance_to_target)
+                    for _, m, t in bag.read_messages(topics=['/chaser/status'])]
+    assert statuses == [(10.0, 0.0, -1.0), (11.0, 5.0, 0.0), (14.0, 10.0, 3.0)]
+
+
+if __name__ == '__main__':
+    sys.exit(pytest.main([__file__]))
