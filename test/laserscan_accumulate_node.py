@@ -11,45 +11,29 @@ exactly the new scan's points (tf2 reference, 1e-6 m). The bag is then played ag
 restart message is printed once and the map starts over from the second scan of the new
 playback.
 """
-import os
-import shutil
-import tempfile
 import unittest
 
 import numpy as np
 import rospy
 import rostest
 import tf.msg
-from visualization_msgs.msg import Marker
 
-from lab3_testing import bags, contract, graph, references, scenarios
-from lab3_testing.collectors import Collector, SimClock
+from lab3_testing import bags, contract, references
+from lab3_testing.laser_runs import ChainBagRun, answered
 from lab3_testing.paths import PACKAGE
-from lab3_testing.processes import TRACEBACK, NodeUnderTest
-from lab3_testing.waiting import wait_for
 
 EVERY_N = 3
 
 
-class TestAccumulation(unittest.TestCase):
+class TestAccumulation(ChainBagRun, unittest.TestCase):
     """Accumulation, identical-pose skipping and the restart of the playback."""
 
     @classmethod
     def setUpClass(cls):
-        cls.directory = tempfile.mkdtemp(prefix='laserscan_accumulate_')
-        cls.bag_path = os.path.join(cls.directory, 'chain.bag')
-        scenarios.chain_bag(cls.bag_path, duration=2.5, still=1.0, tf_class=tf.msg.tfMessage)
-        cls.scans = bags.read_scans(cls.bag_path)
-        cls.reference = references.reference_buffer(cls.bag_path)
-        cls.collector = Collector('/points', Marker)
-        cls.clock = SimClock()
-        cls.node = NodeUnderTest('laserscan_to_points.py', 'accumulate_under_test',
-                                 params={'accumulate_points': True,
-                                         'accumulate_every_n': EVERY_N,
-                                         'fixed_frame_id': '/map'},
-                                 remaps={'scan': '/scan_front'})
-        graph.wait_for_subscriptions([cls.node.name], ['/scan_front', '/tf', '/tf_static'])
-        wait_for(cls.collector.connected, 'the node to publish /points')
+        cls.set_up('laserscan_accumulate_', 'accumulate_under_test',
+                   {'accumulate_points': True, 'accumulate_every_n': EVERY_N,
+                    'fixed_frame_id': '/map'},
+                   duration=2.5, still=1.0, tf_class=tf.msg.tfMessage)
         cls.first_play, cls.first_stdout = cls.play(first=0, since_line=0)
         cls.collector.clear()
         cls.second_play, cls.second_stdout = cls.play(first=1,
@@ -66,20 +50,10 @@ class TestAccumulation(unittest.TestCase):
         bags.play(cls.bag_path)
         last = cls.scans[contract.accumulation_schedule(len(cls.scans), EVERY_N, first)[-1]]
         stamp = last.header.stamp
-
-        def answered():
-            lines = cls.node.stdout_lines()[since_line:]
-            return (stamp in cls.collector.stamps() or contract.stamp_in(
-                stamp, filter(None, map(contract.requested_stamp,
-                                        contract.tf_exception_lines(lines)))))
-        cls.clock.run_until(answered, 'the last scheduled scan to be answered',
-                            start=bags.bag_span(cls.bag_path)[1])
+        cls.clock.run_until(
+            lambda: answered(cls.collector, cls.node.stdout_lines()[since_line:], stamp),
+            'the last scheduled scan to be answered', start=bags.bag_span(cls.bag_path)[1])
         return cls.collector.messages(), cls.node.stdout_lines()[since_line:]
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.node.stop()
-        shutil.rmtree(cls.directory, ignore_errors=True)
 
     def assert_map_grows_by_one_scan(self, markers, expected):
         """Each marker is the previous one plus the next expected scan's points."""
@@ -129,10 +103,6 @@ class TestAccumulation(unittest.TestCase):
         first, _ = self.account(self.first_play, self.first_stdout, 0)
         self.assertGreater(len(processed), len(first) - 3)
         self.assert_map_grows_by_one_scan(self.second_play, processed)
-
-    def test_node_alive_without_traceback(self):
-        self.assertTrue(self.node.alive(), self.node.stderr_text())
-        self.assertNotIn(TRACEBACK, self.node.stderr_text())
 
 
 if __name__ == '__main__':

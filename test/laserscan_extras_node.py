@@ -10,49 +10,34 @@ must be what an independent set-of-cells deduplication of the tf2 reference poin
 to the newest 1500 points, with exactly one warning about the bound.
 """
 import math
-import os
-import shutil
-import tempfile
 import unittest
 
 import numpy as np
 import rospy
 import rostest
-from visualization_msgs.msg import Marker
 
-from lab3_testing import bags, contract, graph, references, scenarios
-from lab3_testing.collectors import Collector, SimClock
+from lab3_testing import bags, contract, references
+from lab3_testing.laser_runs import ChainBagRun, answered
 from lab3_testing.paths import PACKAGE
-from lab3_testing.processes import TRACEBACK, NodeUnderTest
-from lab3_testing.waiting import wait_for
+from lab3_testing.processes import TRACEBACK
 
 VOXEL = 0.5
 MAX_POINTS = 1500
 
 
-class TestExtras(unittest.TestCase):
+class TestExtras(ChainBagRun, unittest.TestCase):
     """Grid deduplication and the point bound of the accumulated map."""
 
     @classmethod
     def setUpClass(cls):
-        cls.directory = tempfile.mkdtemp(prefix='laserscan_extras_')
-        cls.bag_path = os.path.join(cls.directory, 'chain.bag')
-        scenarios.chain_bag(cls.bag_path, duration=1.5, record_offset=5000.0)
-        cls.scans = bags.read_scans(cls.bag_path)
-        cls.reference = references.reference_buffer(cls.bag_path)
-        cls.collector = Collector('/points', Marker)
-        cls.clock = SimClock()
-        cls.node = NodeUnderTest('laserscan_to_points.py', 'extras_under_test',
-                                 params={'accumulate_points': True, 'accumulate_every_n': 1,
-                                         'voxel_size': VOXEL, 'max_points': MAX_POINTS},
-                                 remaps={'scan': '/scan_front'})
-        graph.wait_for_subscriptions([cls.node.name], ['/scan_front', '/tf', '/tf_static'])
-        wait_for(cls.collector.connected, 'the node to publish /points')
+        cls.set_up('laserscan_extras_', 'extras_under_test',
+                   {'accumulate_points': True, 'accumulate_every_n': 1, 'voxel_size': VOXEL,
+                    'max_points': MAX_POINTS},
+                   duration=1.5, record_offset=5000.0)
         bags.play(cls.bag_path)
         last = cls.scans[-1].header.stamp
         cls.clock.run_until(
-            lambda: last in cls.collector.stamps() or contract.stamp_in(last, filter(None, map(
-                contract.requested_stamp, contract.tf_exception_lines(cls.node.stdout_lines())))),
+            lambda: answered(cls.collector, cls.node.stdout_lines(), last),
             'the last scan to be answered', start=bags.bag_span(cls.bag_path)[1])
         cls.markers = cls.collector.messages()
         schedule = contract.ScheduledScans(cls.reference, 'map', cls.scans,
@@ -60,11 +45,6 @@ class TestExtras(unittest.TestCase):
         cls.processed, cls.failed = schedule.account(
             [m.header.stamp for m in cls.markers],
             contract.tf_exception_lines(cls.node.stdout_lines()))
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.node.stop()
-        shutil.rmtree(cls.directory, ignore_errors=True)
 
     def test_every_scan_processed_despite_the_clock_offset(self):
         startup = contract.laser_startup_lines('map', True, 1)

@@ -20,19 +20,18 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-from lab3_testing import bags, contract, graph, references, scenarios
+from lab3_testing import bags, contract, references, scenarios
 from lab3_testing.collectors import Collector, SimClock
+from lab3_testing.laser_runs import assert_alive_without_traceback, start_node
 from lab3_testing.paths import PACKAGE
-from lab3_testing.processes import TRACEBACK, NodeUnderTest
+from lab3_testing.processes import TRACEBACK
 
 
 def _run(params, bag_path, scan_count, name):
     """Run the node on a bag until it answered every scan; return (node, markers) with
     the node still running."""
     collector = Collector('/points', Marker)
-    node = NodeUnderTest('laserscan_to_points.py', name, params=params,
-                         remaps={'scan': '/scan_front'})
-    graph.wait_for_subscriptions([node.name], ['/scan_front', '/tf', '/tf_static'])
+    node = start_node(name, params)
     bags.play(bag_path)
     SimClock().run_until(
         lambda: collector.count() + len(contract.tf_exception_lines(node.stdout_lines()))
@@ -102,8 +101,7 @@ class TestRobustness(unittest.TestCase):
                                        err_msg='scan %d' % index)
 
     def test_node_survives_awkward_scans(self):
-        self.assertTrue(self.node.alive(), self.node.stderr_text())
-        self.assertNotIn(TRACEBACK, self.node.stderr_text())
+        assert_alive_without_traceback(self, self.node)
 
 
 if __name__ == '__main__':

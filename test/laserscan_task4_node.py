@@ -10,9 +10,6 @@ lookup_transform at the scan stamp, within 1e-6 m, or, if its transform did not 
 within the 0.2 s (sim time) lookup timeout (a busy machine), one 'Tf exception:' line naming
 its stamp and no marker. Its stdout must be the startup lines and nothing else but those.
 """
-import os
-import shutil
-import tempfile
 import unittest
 
 import numpy as np
@@ -20,33 +17,21 @@ import rospy
 import rostest
 from visualization_msgs.msg import Marker
 
-from lab3_testing import bags, contract, graph, references, scenarios
-from lab3_testing.collectors import Collector, SimClock
+from lab3_testing import bags, contract, references, scenarios
+from lab3_testing.laser_runs import ChainBagRun
 from lab3_testing.paths import PACKAGE
-from lab3_testing.processes import TRACEBACK, NodeUnderTest
-from lab3_testing.waiting import wait_for
 
 # On an idle machine every scan is placed; a scan whose transform came too late for the
 # lookup timeout is a busy machine, allowed by the rule, but not for most scans.
 MIN_PLACED_SHARE = 0.8
 
 
-class TestTask4PerScan(unittest.TestCase):
+class TestTask4PerScan(ChainBagRun, unittest.TestCase):
     """The Task 4 node, not accumulating, against tf2 and tf2_geometry_msgs."""
 
     @classmethod
     def setUpClass(cls):
-        cls.directory = tempfile.mkdtemp(prefix='laserscan_task4_')
-        cls.bag_path = os.path.join(cls.directory, 'chain.bag')
-        scenarios.chain_bag(cls.bag_path, duration=3.0, scan_frame='/laser')
-        cls.scans = bags.read_scans(cls.bag_path)
-        cls.reference = references.reference_buffer(cls.bag_path)
-        cls.collector = Collector('/points', Marker)
-        cls.clock = SimClock()
-        cls.node = NodeUnderTest('laserscan_to_points.py', 'task4_under_test',
-                                 remaps={'scan': '/scan_front'})
-        graph.wait_for_subscriptions([cls.node.name], ['/scan_front', '/tf', '/tf_static'])
-        wait_for(cls.collector.connected, 'the node to publish /points')
+        cls.set_up('laserscan_task4_', 'task4_under_test', duration=3.0, scan_frame='/laser')
         bags.play(cls.bag_path)
         # Sim time runs on past the bag, so that a lookup still waiting ends as the rule
         # says; every scan is then answered, by a marker or a 'Tf exception:' line.
@@ -57,11 +42,6 @@ class TestTask4PerScan(unittest.TestCase):
         cls.markers = cls.collector.messages()
         cls.stdout = cls.node.stdout_lines()
         cls.failed = contract.failed_stamps(cls.stdout, cls.scans)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.node.stop()
-        shutil.rmtree(cls.directory, ignore_errors=True)
 
     def placed_scans(self):
         return [scan for scan in self.scans
@@ -101,10 +81,6 @@ class TestTask4PerScan(unittest.TestCase):
         offsets = [(scan.header.stamp.to_sec() - scenarios.CHAIN_START) / 0.02
                    for scan in self.scans]
         self.assertTrue(all(abs(o - round(o)) > 0.05 for o in offsets))
-
-    def test_node_alive_without_traceback(self):
-        self.assertTrue(self.node.alive(), self.node.stderr_text())
-        self.assertNotIn(TRACEBACK, self.node.stderr_text())
 
 
 if __name__ == '__main__':

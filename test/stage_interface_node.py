@@ -10,7 +10,6 @@ steps, the 0.2 s watchdog stopping it, and reset_positions back to the world pos
 """
 import math
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -36,6 +35,7 @@ from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import stage_world as stage_testworld
+from lab3_testing.processes import interrupt_then_kill
 
 PACKAGE = 'lab3_0036465831'
 SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -128,11 +128,7 @@ class TestStageInterface(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        cls.sim.send_signal(signal.SIGINT)
-        try:
-            cls.sim.wait(10.0)
-        except subprocess.TimeoutExpired:
-            cls.sim.kill()
+        interrupt_then_kill(cls.sim)
         cls.workdir.cleanup()
 
     def test_topics_types_and_use_sim_time(self):

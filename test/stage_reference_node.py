@@ -21,7 +21,6 @@ least 97 % within 5 cm).
 """
 import json
 import math
-import signal
 import subprocess
 import sys
 import threading
@@ -42,6 +41,7 @@ from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import paths
+from lab3_testing.processes import interrupt_then_kill
 from lab3_testing.stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,
                                            read_recording, script, step_number)
 from lab3_testing.waiting import wait_for
@@ -92,11 +92,7 @@ class ScriptedRun:
             self.finished = False
         for subscriber in self.subscribers:
             subscriber.unregister()
-        self.process.send_signal(signal.SIGINT)
-        try:
-            self.process.wait(10.0)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
+        interrupt_then_kill(self.process)
         self.publisher.unregister()
 
     @property

@@ -7,8 +7,6 @@ with the default parameters, one given '/map' and '/base_link', and one given a 
 frame that never exists. Each node's stdout is captured. After each play sim time runs on
 (the test publishes /clock) until both trajectories reach the robot's final position.
 """
-import os
-import tempfile
 import unittest
 
 import rospy
@@ -34,10 +32,7 @@ class TestTrajectoryOnChainBag(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('trajectory_chain_test')
         cls.scenario = ChainScenario()
-        cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_trajectory_')
-        bag_path = os.path.join(cls.workdir.name, 'chain.bag')
-        cls.scenario.write(bag_path)
-        cls.reference = references.reference_buffer(bag_path)
+        cls.workdir, bag_path, cls.reference = cls.scenario.write_in_folder('chain.bag')
         cls.markers = Collector('robot_positions', Marker)
         cls.paths = Collector('robot_path', Path)
         cls.slash_markers = Collector('slash/robot_positions', Marker)

@@ -4,8 +4,6 @@
 The launch file must set /use_sim_time itself (this suite's .test does not), play the bag
 with --clock and --loop, and run the node, whose trajectory restarts on every loop.
 """
-import os
-import tempfile
 import unittest
 
 import rospy
@@ -30,10 +28,7 @@ class TestTrajectoryLaunchLoop(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('trajectory_launch_test')
         cls.scenario = DirectScenario()
-        cls.workdir = tempfile.TemporaryDirectory(prefix='lab3_trajectory_')
-        bag_path = os.path.join(cls.workdir.name, 'direct.bag')
-        cls.scenario.write(bag_path)
-        cls.reference = references.reference_buffer(bag_path)
+        cls.workdir, bag_path, cls.reference = cls.scenario.write_in_folder('direct.bag')
         cls.markers = Collector('robot_positions', Marker)
         cls.launch = roslaunch('trajectory.launch', 'bag:=%s' % bag_path, 'start:=0',
                                'loop:=true')

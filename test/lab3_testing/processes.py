@@ -183,3 +183,13 @@ def without_read_override(command):
 def roslaunch(launch_file, *args):
     """Start ``roslaunch <package> <launch_file> args...`` as a child process."""
     return ChildProcess(['roslaunch', paths.PACKAGE, launch_file] + list(args))
+
+
+def interrupt_then_kill(process, timeout=10.0):
+    """Stop a plain subprocess.Popen child: SIGINT, and SIGKILL after ``timeout`` s."""
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()

@@ -1,11 +1,14 @@
 """What the tests' bags hold: robots in tf chains with scans, and scans of every awkward kind."""
 import math
+import os
+import tempfile
 
 import numpy as np
 import rospy
 from tf2_msgs.msg import TFMessage
 
 from lab3_testing.bags import make_scan, make_transform, write_bag
+from lab3_testing.references import reference_buffer
 
 CHAIN_START = 1000.0  # s, stamps and record times of chain_bag
 
@@ -140,6 +143,18 @@ class ChainScenario:
     def write(self, path):
         """Write the scenario's bag to ``path``."""
         write_bag(path, self.tf_messages(), self.static_transforms())
+
+    def write_in_folder(self, name):
+        """Write the bag as ``name`` in a fresh temporary folder.
+
+        Returns:
+            (the folder, a tempfile.TemporaryDirectory; the bag's path; a tf2 Buffer fed
+            with every transform of the bag, the reference).
+        """
+        folder = tempfile.TemporaryDirectory(prefix='lab3_trajectory_')
+        path = os.path.join(folder.name, name)
+        self.write(path)
+        return folder, path, reference_buffer(path)
 
     def at(self, seconds):
         """Return the stamp ``seconds`` after START."""

@@ -127,31 +127,30 @@ def test_tf1_era_bag_with_a_long_chain(tmp_path, compression):
     assert [sign * v for v in values] == pytest.approx(rotation, abs=1e-12)
 
 
-def test_mount_constant_on_tf_alone(tmp_path):
-    """A fixed laser mount published on /tf only, as stageros and tf1 robots do."""
-    path = str(tmp_path / 'plain.bag')
+def _mount_on_tf_bag(path, mount_at):
+    """14 s of a robot driving in odom, its laser mount (``mount_at(tick)``) on /tf only."""
     with rosbag.Bag(path, 'w') as bag:
         for tick in range(140):
             stamp = START + 0.1 * tick
             bag.write('/tf', TFMessage([
                 _transform(stamp, 'odom', 'base_link', (0.01 * tick, 0, 0), (0, 0, 0, 1)),
-                _transform(stamp, 'base_link', 'laser', *MOUNT)]), rospy.Time.from_sec(stamp))
+                _transform(stamp, 'base_link', 'laser', *mount_at(tick))]),
+                rospy.Time.from_sec(stamp))
             bag.write('/scan', _scan(stamp, 'laser'), rospy.Time.from_sec(stamp))
+    return path
+
+
+def test_mount_constant_on_tf_alone(tmp_path):
+    """A fixed laser mount published on /tf only, as stageros and tf1 robots do."""
+    path = _mount_on_tf_bag(str(tmp_path / 'plain.bag'), lambda tick: MOUNT)
     text = make_answers.make(path, str(tmp_path / 'answers.md'), jmbag='0036465831')
     assert '`base_link -> laser`, published on `/tf` (the same values in every message)' in text
     assert '- Translation (x, y, z) [m]: (0.2, -0.1, 0.3)' in text
 
 
 def test_moving_laser_mount_is_refused(tmp_path):
-    path = str(tmp_path / 'moving.bag')
-    with rosbag.Bag(path, 'w') as bag:
-        for tick in range(140):
-            stamp = START + 0.1 * tick
-            bag.write('/tf', TFMessage([
-                _transform(stamp, 'odom', 'base_link', (0.01 * tick, 0, 0), (0, 0, 0, 1)),
-                _transform(stamp, 'base_link', 'laser', (0, 0, 0),
-                           _quaternion(0, 0, 0.01 * tick))]), rospy.Time.from_sec(stamp))
-            bag.write('/scan', _scan(stamp, 'laser'), rospy.Time.from_sec(stamp))
+    path = _mount_on_tf_bag(str(tmp_path / 'moving.bag'),
+                            lambda tick: ((0, 0, 0), _quaternion(0, 0, 0.01 * tick)))
     with pytest.raises(Lab3Error, match='neither on /tf_static nor constant on /tf'):
         make_answers.make(path, str(tmp_path / 'answers.md'), jmbag='0036465831')
     assert not (tmp_path / 'answers.md').exists()
