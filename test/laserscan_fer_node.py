@@ -95,9 +95,15 @@ class TestFerMap(unittest.TestCase):
         # The schedule itself, from the first scan: the 1st, 51st, ... (no scan lost).
         self.assertEqual(self.losses, [], 'scheduled scans not 50 apart')
         self.assertTrue(all(index % EVERY_N == 0 for index in self.mapped))
-        # The rule leaves scans out only where the node said so, and most lookups work,
-        # even on a busy machine.
-        self.assertLess(len(self.failed), 0.2 * len(self.mapped))
+        # The rule leaves scans out only where the node said so. On this complete bag a
+        # lookup fails only by timing out before the transform after the scan's stamp came
+        # (tf2: extrapolation into the future, or at the very start a frame not known yet),
+        # never into the past (a wrong stamp or a short cache). How many time out depends
+        # on the machine's load, not on the rule: no count is asserted here; the map's size
+        # (test_map_lies_on_the_ground_truth_walls) fails a node whose lookups all fail.
+        past = [line for line in contract.tf_exception_lines(self.stdout)
+                if 'into the past' in line]
+        self.assertEqual(past, [])
 
     def test_map_lies_on_the_ground_truth_walls(self):
         points = self.final_map

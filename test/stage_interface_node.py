@@ -184,11 +184,20 @@ class TestStageInterface(unittest.TestCase):
         clocks = [msg.clock.to_sec() for _, msg in timed]
         steps = np.diff(clocks)
         self.assertTrue(np.allclose(steps, 0.1, atol=1e-9), steps[:10])
-        wall = timed[-1][0] - timed[0][0]
-        rate = (clocks[-1] - clocks[0]) / wall
-        print('sim time rate %.2f x wall (speedup %g)' % (rate, SPEEDUP))
         # Never faster than asked; a busy machine only makes it slower (a late step
-        # restarts the timer's schedule), so no lower bound on the wall clock.
+        # restarts the timer's schedule), so no lower bound on the wall clock. Arrival
+        # times carry delivery delays (never negative, long on a busy machine, the first
+        # messages' too): the rate is taken between the least delayed clock of the first
+        # third and that of the last third of the run (the least arrival - clock / SPEEDUP).
+        arrivals = np.array([arrival for arrival, _ in timed])
+        offsets = arrivals - np.array(clocks) / SPEEDUP
+        third = len(offsets) // 3
+        self.assertGreater(third, 5, 'too few clock messages')
+        first = int(np.argmin(offsets[:third]))
+        last = len(offsets) - third + int(np.argmin(offsets[-third:]))
+        rate = (clocks[last] - clocks[first]) / (arrivals[last] - arrivals[first])
+        print('sim time rate %.2f x wall (speedup %g; first to last arrival: %.2f x)'
+              % (rate, SPEEDUP, (clocks[-1] - clocks[0]) / (arrivals[-1] - arrivals[0])))
         self.assertLess(rate, 1.1 * SPEEDUP)
 
     def test_scan_fields_and_ranges_equal_ray_casting(self):
