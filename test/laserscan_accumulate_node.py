@@ -51,7 +51,8 @@ class TestAccumulation(ChainBagRun, unittest.TestCase):
         last = cls.scans[contract.accumulation_schedule(len(cls.scans), EVERY_N, first)[-1]]
         stamp = last.header.stamp
         cls.clock.run_until(
-            lambda: answered(cls.collector, cls.node.stdout_lines()[since_line:], stamp),
+            lambda: answered(cls.collector, cls.node.stdout_lines()[since_line:], stamp,
+                             cls.scans),
             'the last scheduled scan to be answered', start=bags.bag_span(cls.bag_path)[1])
         return cls.collector.messages(), cls.node.stdout_lines()[since_line:]
 

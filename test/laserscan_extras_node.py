@@ -37,7 +37,7 @@ class TestExtras(ChainBagRun, unittest.TestCase):
         bags.play(cls.bag_path)
         last = cls.scans[-1].header.stamp
         cls.clock.run_until(
-            lambda: answered(cls.collector, cls.node.stdout_lines(), last),
+            lambda: answered(cls.collector, cls.node.stdout_lines(), last, cls.scans),
             'the last scan to be answered', start=bags.bag_span(cls.bag_path)[1])
         cls.markers = cls.collector.messages()
         schedule = contract.ScheduledScans(cls.reference, 'map', cls.scans,

@@ -26,9 +26,14 @@ def start_node(name, params=None):
     return node
 
 
-def answered(collector, lines, stamp):
-    """True once the scan of ``stamp`` has its marker or its 'Tf exception:' line."""
-    return stamp in collector.stamps() or contract.stamp_in(stamp, contract.failed_stamps(lines))
+def answered(collector, lines, stamp, scans):
+    """True once the scan of ``stamp`` has its marker or its 'Tf exception:' line.
+
+    ``lines`` is the node's stdout from the start of a run, ``scans`` the bag's scans in
+    order (contract.failed_stamps: which scans the lines that name no stamp were).
+    """
+    return stamp in collector.stamps() or contract.stamp_in(
+        stamp, contract.failed_stamps(lines, scans))
 
 
 def assert_alive_without_traceback(test, node):
