@@ -1,4 +1,5 @@
-"""Rules the whole package keeps: a library without rospy, files that cite nothing outside."""
+"""Rules the whole package keeps: a library without rospy, files that cite nothing outside,
+tests that load no file by path, test and bench files of at most 450 lines."""
 import ast
 import os
 import re
@@ -54,3 +55,32 @@ def test_no_file_cites_documents_or_issues_outside_the_package():
               for number, line in enumerate(text.splitlines(), start=1)
               if OUTSIDE_DOCUMENTS.search(line)]
     assert citing == [], 'state the rule itself instead:\n' + '\n'.join(citing)
+
+
+# Spelled in pieces, so that this file does not match itself.
+LOADING_BY_PATH = re.compile(r'\bsys\.' + r'path\b|\bimport' + r'lib\b|SourceFile' + r'Loader|'
+                             r'spec_from_' + r'file_location')
+MOST_LINES = 450
+
+
+def _python_files(*folders):
+    return [(name, text) for name, text in _text_files()
+            if name.endswith('.py') and name.split('/')[0] in folders]
+
+
+def test_tests_and_benches_load_no_file_by_path():
+    """Paths are set once, in test/conftest.py; a test imports a tool or a script by name
+    (the logic it checks belongs in the library)."""
+    loading = ['%s:%d: %s' % (name, number, line.strip())
+               for name, text in _python_files('test', 'bench') if name != 'test/conftest.py'
+               for number, line in enumerate(text.splitlines(), start=1)
+               if LOADING_BY_PATH.search(line)]
+    assert loading == [], 'import by name (test/conftest.py sets the paths):\n' + \
+        '\n'.join(loading)
+
+
+def test_no_test_or_bench_file_is_over_450_lines():
+    long_files = ['%s: %d lines' % (name, text.count('\n'))
+                  for name, text in _python_files('test', 'bench')
+                  if text.count('\n') > MOST_LINES]
+    assert long_files == [], 'split them along what they test:\n' + '\n'.join(long_files)
