@@ -7,6 +7,10 @@
 #   ROSTESTS="test/a.test" tools/run_tests.sh   only these suites
 #   PYTEST_ADDOPTS='-k name' tools/run_tests.sh   only some pytest tests
 #   LAB3_RESULTS=DIR: where the JUnit results go (default: the workspace's test_results/)
+#   LAB3_SERIAL=1: run the unit tests before the rostests, not alongside them
+# The unit tests (no master, no sim time) run alongside the rostests: the rostests spend
+# most of their time waiting on sim time, and each rostest has its own master on its own
+# port, so the two lanes do not meet; the rostests hold on a busy machine by design.
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -95,17 +99,40 @@ run_rostests() {
   return $rc
 }
 
+unit_pid=""
+start_unit_lane() {  # the unit tests in the background; finish_unit_lane reports them
+  echo "=== unit (alongside the rostests; its output follows theirs)"
+  run_pytest unit > "$results/unit.out" 2>&1 &
+  unit_pid=$!
+}
+
+finish_unit_lane() {
+  [ -n "$unit_pid" ] || return 0
+  local rc=0
+  wait "$unit_pid" || rc=$?
+  unit_pid=""
+  echo "=== unit"
+  cat "$results/unit.out"
+  if [ "$rc" -eq 0 ]; then passed_checks+=(unit); else failed_checks+=(unit); echo "=== unit FAILED"; fi
+}
+
+alongside=""
+if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" unit "* && " $stages " == *" rostest "* ]]; then
+  alongside=1
+fi
+
 for stage in $stages; do
   case "$stage" in
     flake8) check flake8 /usr/bin/python3 -m flake8 . ;;
     catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$LAB3_WS/src/$pkg" ;;
     py38) check py38 run_py38 ;;
-    unit) check unit run_pytest unit ;;
-    rostest) check rostest run_rostests ;;
+    unit) if [ -n "$alongside" ]; then start_unit_lane; else check unit run_pytest unit; fi ;;
+    rostest) check rostest run_rostests; finish_unit_lane ;;
     integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
 done
 
+finish_unit_lane
 /usr/bin/python3 tools/test_summary.py "$results" \
   --passed-checks "${passed_checks[*]}" --failed-checks "${failed_checks[*]}"

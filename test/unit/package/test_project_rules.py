@@ -1,5 +1,5 @@
 """Rules the whole package keeps: a library without rospy, files that cite nothing outside,
-tests that load no file by path, test and bench files of at most 450 lines."""
+tests that load no file by path, Python files of at most 450 lines."""
 import ast
 import os
 import re
@@ -79,8 +79,8 @@ def test_tests_and_benches_load_no_file_by_path():
         '\n'.join(loading)
 
 
-def test_no_test_or_bench_file_is_over_450_lines():
+def test_no_python_file_is_over_450_lines():
     long_files = ['%s: %d lines' % (name, text.count('\n'))
-                  for name, text in _python_files('test', 'bench')
+                  for name, text in _python_files('src', 'scripts', 'tools', 'test', 'bench')
                   if text.count('\n') > MOST_LINES]
-    assert long_files == [], 'split them along what they test:\n' + '\n'.join(long_files)
+    assert long_files == [], 'split them along their seams:\n' + '\n'.join(long_files)
