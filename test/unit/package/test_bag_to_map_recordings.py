@@ -56,32 +56,17 @@ def test_the_whole_fer_bag_maps_onto_its_floor_plan(tmp_path, capsys):
 
 # ------------------------------------------------------------------------ Stage worlds
 
-def stage_truth(world_path, bag_path):
-    """Return the true walls (world cells' faces) in the bag's odom frame, and the slack."""
+def stage_truth(world_path):
+    """Return the true walls (world cells' faces) in odom, and the slack.
+
+    odom is Stage's world frame (the world file's coordinates), as stageros publishes it:
+    the walls need no moving, wherever the recording began.
+    """
     from lab3_0036465831.standins.stage.grid import OccupancyGrid
     from lab3_0036465831.standins.stage.world import load_world
-    world = load_world(world_path)
-    grid = OccupancyGrid(world)
+    grid = OccupancyGrid(load_world(world_path))
     samples = grid_quality.cell_samples(grid.laser, grid.x0, grid.y0, grid.resolution)
-    # odom as the bag has it: the robot's first odom pose is its world start pose.
-    with rosbag.Bag(bag_path) as bag:
-        for _, message, _ in bag.read_messages(topics=['/tf']):
-            first = [t for t in message.transforms if t.child_frame_id.lstrip('/')
-                     == 'base_footprint']
-            if first:
-                t = first[0].transform
-                break
-    odom_yaw = 2 * math.atan2(t.rotation.z, t.rotation.w)
-    start = world.robot.pose
-    # world <- odom: start (world) composed with the inverse of start (odom).
-    yaw = start.yaw - odom_yaw
-    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
-    tx = start.x - (cos_yaw * t.translation.x - sin_yaw * t.translation.y)
-    ty = start.y - (sin_yaw * t.translation.x + cos_yaw * t.translation.y)
-    # odom <- world, applied to the samples.
-    dx, dy = samples[:, 0] - tx, samples[:, 1] - ty
-    odom = np.column_stack([cos_yaw * dx + sin_yaw * dy, -sin_yaw * dx + cos_yaw * dy])
-    return odom, grid.resolution * math.sqrt(0.5)
+    return samples, grid.resolution * math.sqrt(0.5)
 
 
 def bag_truth(bag_path, topic, fixed='odom'):
@@ -131,7 +116,7 @@ def check_stage_bag(bag_path, world_path, tmp_path):
     prefix = str(tmp_path / 'stage')
     assert run(bag_path, '-o', prefix) == 0
     values, info = read_map(prefix)
-    walls, slack = stage_truth(world_path, bag_path)
+    walls, slack = stage_truth(world_path)
     end_points, path = bag_truth(bag_path, '/base_scan')
     quality = grid_quality.evaluate(values, info, walls, end_points, path, sample_slack=slack)
     print(bag_path, quality)
