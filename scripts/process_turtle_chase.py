@@ -72,6 +72,11 @@ class _PoseWriter:
         return 2
 
 
+def _poses(count: int, role: str) -> str:
+    """Return e.g. '2 chaser poses' or '1 target pose'."""
+    return '%d %s pose%s' % (count, role, '' if count == 1 else 's')
+
+
 def _follow_chase(messages, chaser_readers: dict, target_readers: dict,
                   pose_writer: _PoseWriter, tracker: chase.ChaseTracker):
     """Track the chase through the messages in bag order, writing each chaser pose.
@@ -138,6 +143,13 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
             tracker, written = _follow_chase(messages, chaser_readers, target_readers,
                                              _PoseWriter(out_bag, chaser_connections[0]),
                                              tracker or chase.ChaseTracker())
+    if tracker.unusable_chaser_poses or tracker.unusable_targets:
+        counts = [_poses(count, role) for count, role in (
+            (tracker.unusable_chaser_poses, 'chaser'), (tracker.unusable_targets, 'target'))
+            if count]
+        total = tracker.unusable_chaser_poses + tracker.unusable_targets
+        warn('%s with a non-finite x or y (NaN or inf) %s left out of the statistics'
+             % (' and '.join(counts), 'was' if total == 1 else 'were'))
     if tracker.average_velocity is None:
         warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
              'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))

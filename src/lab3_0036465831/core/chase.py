@@ -91,6 +91,11 @@ class ChaseTracker:
 
     Task 1 i): the distance starts from no position (None), never from (0, 0), so there is
     no jump from the origin to the first pose.
+
+    A pose with a non-finite x or y (NaN or inf: a damaged recording) is no position: a
+    chaser pose adds no step (the next step is measured from the last finite position) and
+    has no distance to the target (-1), though its record time still counts for the
+    session; a target pose is ignored (the previous target stays). Both are counted.
     """
 
     def __init__(self) -> None:
@@ -100,9 +105,14 @@ class ChaseTracker:
         self._target: Optional[Tuple[float, float]] = None
         self._first_time_ns: Optional[int] = None
         self._last_time_ns: Optional[int] = None
+        self.unusable_chaser_poses = 0
+        self.unusable_targets = 0
 
     def add_target(self, x: float, y: float) -> None:
-        """Take the latest target position."""
+        """Take the latest target position (one with a non-finite x or y is ignored)."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.unusable_targets += 1
+            return
         self._target = (x, y)
 
     def add_chaser(self, x: float, y: float, time_ns: int) -> Tuple[float, float]:
@@ -111,14 +121,17 @@ class ChaseTracker:
         Returns:
             (distance travelled so far, distance to the last target or -1 if none yet).
         """
+        if self._first_time_ns is None:
+            self._first_time_ns = time_ns
+        self._last_time_ns = time_ns
+        self.pose_count += 1
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.unusable_chaser_poses += 1
+            return self.distance_travelled, -1.0
         if self._last_position is not None:
             self.distance_travelled += math.hypot(x - self._last_position[0],
                                                   y - self._last_position[1])
-        else:
-            self._first_time_ns = time_ns
         self._last_position = (x, y)
-        self._last_time_ns = time_ns
-        self.pose_count += 1
         if self._target is None:
             return self.distance_travelled, -1.0
         return self.distance_travelled, math.hypot(self._target[0] - x, self._target[1] - y)

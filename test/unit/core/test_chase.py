@@ -158,6 +158,18 @@ def test_position_reader_reports_a_truncated_message(msg_class):
         reader(b'\x01\x02\x03')
 
 
+@pytest.mark.parametrize('bad', [(float('nan'), 1.0), (1.0, float('inf')), (-float('inf'), 0.0)])
+def test_non_finite_positions_are_counted_not_summed(bad):
+    tracker = chase.ChaseTracker()
+    tracker.add_target(*bad)
+    assert tracker.add_chaser(0.0, 0.0, 0) == (0.0, -1.0)
+    assert tracker.add_chaser(*bad, 10) == (0.0, -1.0)
+    assert tracker.add_chaser(3.0, 4.0, 20) == (5.0, -1.0)
+    counts = (tracker.pose_count, tracker.unusable_chaser_poses, tracker.unusable_targets)
+    assert counts == (3, 1, 1)
+    assert tracker.duration == pytest.approx(20e-9)
+
+
 def test_distance_matches_a_closed_form_circle():
     tracker = chase.ChaseTracker()
     steps = 1000

@@ -256,5 +256,36 @@ def test_hand_computed_chase(tmp_path):
     assert statuses == [(10.0, 0.0, -1.0), (11.0, 5.0, 0.0), (14.0, 10.0, 3.0)]
 
 
+def test_non_finite_poses_are_left_out_with_one_warning(tmp_path):
+    """A NaN or inf x/y is no position: the distance skips it (measured on from the last
+    finite pose), a NaN target is ignored, and one warning says so; no 'nan' statistics."""
+    nan, inf = float('nan'), float('inf')
+    bag_path = write_bag(tmp_path / 'nan.bag', [
+        ('/turtle2/pose', chaser_pose(4, 5), 9.0),
+        ('/turtle1/pose', chaser_pose(1, 1), 10.0),    # 5 from the target
+        ('/turtle2/pose', chaser_pose(nan, 5), 10.5),  # ignored: the target stays (4, 5)
+        ('/turtle1/pose', chaser_pose(nan, 5), 11.0),  # no position: -1, travelled stays 0
+        ('/turtle1/pose', chaser_pose(4, inf), 12.0),  # the same
+        ('/turtle1/pose', chaser_pose(4, 5), 14.0),    # 5 from (1, 1); on the target
+    ])
+    result = run_script(bag_path, '/turtle2/pose')
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines()[3:6] == [
+        'Covered distance: 5.00 TurtleSim units',
+        'Average velocity: 1.25 TurtleSim units/s',
+        'Chase session duration: 4.00 s']
+    warning = result.stderr.strip().splitlines()
+    assert len(warning) == 1 and 'Traceback' not in result.stderr, result.stderr
+    assert re.search(r'warning: 2 chaser poses and 1 target pose with a non-finite x or y '
+                     r'\(NaN or inf\) were left out', warning[0]), warning[0]
+    with rosbag.Bag(bag_path[:-4] + '_processed.bag') as bag:
+        statuses = [(t.to_sec(), m.distance_travelled, m.distance_to_target)
+                    for _, m, t in bag.read_messages(topics=['/chaser/status'])]
+        poses = sum(1 for _ in bag.read_messages(topics=['/chaser/pose']))
+    assert statuses == [(10.0, 0.0, 5.0), (11.0, 0.0, -1.0), (12.0, 0.0, -1.0),
+                        (14.0, 5.0, 0.0)]
+    assert poses == 4
+
+
 if __name__ == '__main__':
     sys.exit(pytest.main([__file__]))
