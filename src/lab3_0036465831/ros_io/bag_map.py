@@ -166,13 +166,19 @@ class BagTf:
         return sorted(set(self.parents) | set(self.parents.values()))
 
     def root_of(self, frame: str) -> str:
-        """Return the root of the tree ``frame`` is in (the frame itself if it has no parent)."""
-        seen = {frame}
+        """Return the root of the tree ``frame`` is in (the frame itself if it has no parent).
+
+        Raises:
+            Lab3Error: the parents above ``frame`` loop: there is no root (and tf2 refuses
+                lookups through the loop).
+        """
+        start, seen = frame, [frame]
         while frame in self.parents:
             frame = self.parents[frame]
-            if frame in seen:   # a loop: tf2 will refuse lookups through it anyway
-                break
-            seen.add(frame)
+            if frame in seen:
+                raise Lab3Error('the tf above the scans\' frame %s has a cycle (%s); give '
+                                '--fixed-frame' % (start, ', '.join(sorted(seen))))
+            seen.append(frame)
         return frame
 
     def pose(self, fixed_frame: str, frame: str, stamp) -> tuple:

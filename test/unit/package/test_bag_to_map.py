@@ -240,6 +240,19 @@ def no_tf_bag(path):
     return path
 
 
+def cycle_bag(path):
+    """A tf with a loop above the laser (map -> laser, laser -> map): no root to map into."""
+    tf_bag(path, [100.05], [100.0, 100.1])
+    with rosbag.Bag(path, 'a') as bag:
+        transform = TransformStamped()
+        transform.header.stamp = rospy.Time.from_sec(100.0)
+        transform.header.frame_id = 'laser'
+        transform.child_frame_id = 'map'
+        transform.transform.rotation.w = 1.0
+        bag.write('/tf', TFMessage(transforms=[transform]), rospy.Time.from_sec(100.0))
+    return path
+
+
 def garbage(path, content):
     with open(path, 'wb') as stream:
         stream.write(content)
@@ -259,6 +272,8 @@ def garbage(path, content):
      ['--scan-topic', '/tf'], 'carries tf2_msgs/TFMessage'),
     (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),
      ['--fixed-frame', 'odom'], 'frame odom is not in the tf'),
+    (lambda d: cycle_bag(str(d / 'cycle.bag')), [],
+     'the tf above the scans\' frame laser has a cycle (laser, map); give --fixed-frame'),
     (lambda d: tf_bag(str(d / 'late.bag'), [200.0], [100.0, 100.1]), [],
      'no scan on /scan could be placed in frame map (1 after the last tf)'),
 ])
