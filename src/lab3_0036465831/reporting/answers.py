@@ -197,9 +197,10 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         'rosrun rqt_tf_tree rqt_tf_tree',
         '```',
         '',
-        'The robot stands still for the first %.1f s of the bag (%.0f s long), hence'
-        % (fer.still_seconds, fer.duration),
-        '`--start %d`.' % skip,
+        ('The robot stands still for the first %.1f s of the bag (%.0f s long), hence\n'
+         '`--start %d`.' % (fer.still_seconds, fer.duration, skip)) if fer.robot_moves else
+        ('The robot does not move in %s (%.0f s long): play it from the start\n'
+         '(`--start 0`).' % (bag, fer.duration)),
         '',
     ] + _unlatched_static_words(fer, skip) + [
         '- Frames in the tree: %s' % ', '.join('`%s`' % f for f in fer.frames),

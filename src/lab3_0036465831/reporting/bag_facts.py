@@ -36,6 +36,8 @@ class BagFacts(NamedTuple):
         tf_static_latched: whether the bag's /tf_static is recorded as latched (rosbag play
             re-sends a latched topic when --start skips its messages, and drops an
             unlatched one); None when the bag has no /tf_static.
+        robot_moves: False when the robot frame's transform never changes in the bag (then
+            ``still_seconds`` is 0: there is no still start to skip).
     """
 
     bag_name: str
@@ -50,6 +52,7 @@ class BagFacts(NamedTuple):
     scan_topic_count: int = 1
     scan_header_frame_id: str = ''
     tf_static_latched: Optional[bool] = None
+    robot_moves: bool = True
 
     @property
     def parents(self) -> Dict[str, str]:
@@ -178,8 +181,10 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
                      bag.get_end_time() - bag.get_start_time(), len(scan_topics(bag)),
                      header_frame_id, _latched(bag.connections_on([TF_STATIC_TOPIC])))
     # The edge above the laser's rigid chain is the one that moves the robot.
-    still = _still_seconds(tree.edges.get(facts.moving_frame), bag.get_start_time())
-    return facts._replace(still_seconds=still)
+    edge = tree.edges.get(facts.moving_frame)
+    if edge is not None and edge.count and (edge.static or edge.first_change is None):
+        return facts._replace(robot_moves=False)
+    return facts._replace(still_seconds=_still_seconds(edge, bag.get_start_time()))
 
 
 def _latched(connections) -> Optional[bool]:

@@ -175,3 +175,21 @@ def test_latched_tf_static_needs_no_note(tmp_path):
     _still_then_moving_bag(path, latched=True)
     assert _latching_of(path) == {b'1'}
     assert 'not latched' not in _sheet(path)
+
+
+def test_a_robot_that_never_moves_is_played_from_the_start(tmp_path):
+    """Skipping the 'still' time of a robot that never moves would skip the whole bag."""
+    path = str(tmp_path / 'parked.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        for tick in range(SCANS):
+            stamp = 50.0 + 0.1 * tick
+            bag.write('/tf', TFMessage(transforms=[
+                _transform(stamp, 'map', 'base_link', (1.0, 2.0, 0.0)),
+                _transform(stamp, 'base_link', 'laser', (0.1, 0.0, 0.2))]),
+                rospy.Time.from_sec(stamp))
+            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * 30,
+                                          -1.0, 0.05, 0.1, 10.0), rospy.Time.from_sec(stamp))
+    text = _sheet(path)
+    assert 'rosbag play --clock --start 0 parked.bag' in text
+    assert 'The robot does not move in parked.bag (11 s long): play it from the start' in text
+    assert 'stands still' not in text
