@@ -62,7 +62,7 @@ import genpy
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io import bagchunk, bagformat, bagrecord, msgcheck
+from lab3_0036465831.ros_io import bagchunk, bagformat, bagrecord
 from lab3_0036465831.ros_io.bagtypes import message_checker, message_class
 from lab3_0036465831.ros_io.frames import canonical_topic
 
@@ -308,12 +308,12 @@ class BagReader:
     def _through_rosbag(self, connections: Sequence) -> Iterator[RawMessage]:
         """Read through rosbag's public API (its order on chunks that overlap in time).
 
-        Every chunk is checked here first, so that damage is reported as on the fast path.
+        Every chunk, and every message in it against its type, is checked here first, so
+        that damage is reported as on the fast path (the messages need no second check).
         """
         self.check_every_chunk(connections)
         by_key = {(connection.topic, connection.md5sum): connection
                   for connection in reversed(connections)}
-        checkers = {connection.id: message_checker(connection) for connection in connections}
         topics = sorted({connection.topic for connection in connections})
         try:
             with rosbag.Bag(self.filename) as bag:
@@ -321,10 +321,6 @@ class BagReader:
                     connection = by_key.get((topic, raw[2]))
                     if connection is None:
                         continue
-                    problem = _check_bytes(checkers[connection.id], raw[1])
-                    if problem is not None:
-                        raise bagrecord.damaged(self.filename, 'a message on %s at %.9f s %s'
-                                                % (topic, t.to_sec(), problem))
                     yield RawMessage(topic, connection.datatype, connection.md5sum,
                                      genpy.Time(t.secs, t.nsecs), raw[1], connection)
         except (rosbag.ROSBagException, struct.error, KeyError, ValueError, EOFError,
@@ -352,15 +348,6 @@ def _error_text(err: BaseException) -> str:
     except TypeError:
         text = ''
     return text or type(err).__name__
-
-
-def _check_bytes(checker: msgcheck.Checker, data: bytes) -> Optional[str]:
-    if isinstance(checker, int):
-        if len(data) != checker:
-            return 'is %d bytes, but a message of its type is %d bytes' % (len(data), checker)
-        return None
-    problem = checker(data, 0, len(data))
-    return None if problem is None else 'does not fit its type: %s' % problem
 
 
 @contextlib.contextmanager
