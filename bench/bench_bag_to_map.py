@@ -22,6 +22,7 @@ import sys
 import tempfile
 import time
 
+from lab3_0036465831.cli import whole_number
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.bag_map import choose_scan_topic
@@ -64,7 +65,7 @@ def scan_topic(bag_path):
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--bag', default=os.path.join(REPO, 'data', 'fer-bc-ground-floor.bag'))
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=whole_number(1), default=3)
     args = parser.parse_args()
     if not os.path.exists(args.bag):
         print('%s is missing: run `make data` first' % args.bag, file=sys.stderr)

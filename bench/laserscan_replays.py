@@ -10,7 +10,8 @@ import struct
 import threading
 import time
 
-from lab3_0036465831.ros_io.session import Session, SessionError
+from lab3_0036465831.ros_io.msgs import header_stamp
+from lab3_0036465831.ros_io.session import Session, wait_for
 
 from laserscan_costs import FIXED_FRAME, SCAN_TOPIC
 
@@ -28,11 +29,6 @@ def _cpu_seconds(pid):
     with open('/proc/%d/stat' % pid) as stream:
         fields = stream.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def _stamp_of(raw):
-    """Return (secs, nsecs) of a raw message that starts with a std_msgs/Header."""
-    return struct.unpack_from('<II', raw, 4)
 
 
 def _marker_point_count(raw):
@@ -59,7 +55,7 @@ class _Arrivals:
 
     def _callback(self, message):
         now = time.monotonic()
-        stamp = _stamp_of(message._buff)
+        stamp = header_stamp(message._buff)
         with self.lock:
             self.arrived.setdefault(stamp, now)
             if self.size_of is not None:
@@ -158,8 +154,7 @@ class Master:
             table = dict((topic, nodes) for topic, nodes in subscribers)
             return ('/' + name in table.get(SCAN_TOPIC, ())
                     and markers.subscriber.get_num_connections() > 0)
-        if not _wait(ready, 30):
-            raise SessionError('the node under test did not come up')
+        wait_for(ready, 30, 'the node under test to come up')
 
     def play(self, bag_path, rate, options=()):
         """Play the bag as fer.launch does (--hz scaled with the rate); return wall seconds."""

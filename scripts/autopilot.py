@@ -11,6 +11,7 @@ from rosgraph_msgs.msg import Clock
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.geometry import Pose2D, yaw_from_quaternion
+from lab3_0036465831.ros_io.publish_gate import PublishGate
 from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.standins.stage.world import load_world
 
@@ -73,6 +74,8 @@ class Autopilot:
         self.start_time = None
         self.done = False
         self.cmd_publisher = rospy.Publisher('cmd_vel', Twist, queue_size=10)
+        self.publish_gate = PublishGate()
+        rospy.on_shutdown(self.publish_gate.close)
         self.pose_subscriber = rospy.Subscriber('base_pose_ground_truth', Odometry,
                                                 self.pose_callback, queue_size=1)
         self.clock_subscriber = rospy.Subscriber('/clock', Clock, self.clock_callback,
@@ -101,7 +104,7 @@ class Autopilot:
         command = Twist()
         command.linear.x = linear
         command.angular.z = angular
-        self.publish(command)
+        self.publish_gate.publish(self.cmd_publisher, command)
         if self.done:
             self.finish(elapsed)
 
@@ -112,14 +115,6 @@ class Autopilot:
         self.clock_subscriber.unregister()
         if self.exit_when_done:
             rospy.signal_shutdown('autopilot done')
-
-    def publish(self, command):
-        """Publish a command; quietly nothing when shutting down closed the topic."""
-        try:
-            self.cmd_publisher.publish(command)
-        except rospy.ROSException:
-            if not rospy.core.is_shutdown_requested():
-                raise
 
 
 if __name__ == '__main__':

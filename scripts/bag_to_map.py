@@ -15,7 +15,7 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.cli import positive_number, run_command, whole_number
+from lab3_0036465831.cli import interrupted_status, positive_number, run_command, whole_number
 from lab3_0036465831.core.occupancy_grid import DEFAULT_CLEAR_RANGE
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import grid_files
@@ -57,10 +57,10 @@ def main(argv=None) -> int:
         progress.close()
         print('%s: error: %s' % (PROG, err), file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         progress.close()
         print('%s: interrupted; nothing written' % PROG, file=sys.stderr)
-        return 130
+        return interrupted_status(err)
     except MemoryError:
         progress.close()
         print('%s: error: out of memory (try a coarser --resolution)' % PROG, file=sys.stderr)

@@ -151,8 +151,8 @@ def process_turtle_chase(bag_path: str, target_topic: str, progress=None, warn=N
         warn('%s with a non-finite x or y (NaN or inf) %s left out of the statistics'
              % (' and '.join(counts), 'was' if total == 1 else 'were'))
     if tracker.average_velocity is None:
-        warn('the chase session lasts 0 s (%d chaser pose%s), so the average velocity is '
-             'shown as 0.00' % (tracker.pose_count, '' if tracker.pose_count == 1 else 's'))
+        warn('the chase session lasts 0 s (%s), so the average velocity is shown as 0.00'
+             % _poses(tracker.pose_count, 'chaser'))
     return ChaseResult(tracker.distance_travelled, tracker.duration, tracker.average_velocity,
                        written, output_path, tracker.pose_count)
 

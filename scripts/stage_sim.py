@@ -4,6 +4,7 @@
 Speaks stageros's interface (topics, types, frames, rates and field conventions), so the
 assignment's Stage command lines work against it unchanged.
 """
+import math
 import os
 import threading
 
@@ -126,7 +127,7 @@ class StageSim:
         rospy.loginfo('stage_sim: world %s, step %.0f ms, %s, %d beams over %.2f deg',
                       world_path, world.interval_sim * 1000.0,
                       'speedup %g' % self.speedup if args.gui else 'headless, unpaced',
-                      laser.samples, laser.fov * 180.0 / 3.141592653589793)
+                      laser.samples, math.degrees(laser.fov))
         self.cmd_subscriber = rospy.Subscriber('cmd_vel', Twist, self.cmd_vel_callback,
                                                queue_size=10)
         self.reset_service = rospy.Service('reset_positions', Empty, self.reset_callback)
@@ -157,7 +158,8 @@ class StageSim:
         try:
             self.publish(step, stamp, number - 1)
         except rospy.ROSException:
-            pass  # shutting down: the publishers are closed
+            if not rospy.core.is_shutdown_requested():
+                raise  # not the shutdown closing the publishers under a step
 
     def publish(self, step, stamp, seq):
         """Publish one step's messages in stageros's order, the clock last."""

@@ -147,7 +147,6 @@ def _finish(session, monitor, rviz, out, settle, timeout=180):
 
 def run_fer(args, session):
     """Replay the FER bag with launch/fer.launch (accumulating) into RViz; capture the map."""
-    from lab3_0036465831.errors import Lab3Error
     from lab3_0036465831.ros_io import bagio
     bag_path = os.path.abspath(args.bag)
     if not os.path.isfile(bag_path):
