@@ -263,12 +263,9 @@ def load_tf(bag, bag_name: str, progress: Optional[Callable[[float], None]] = No
 def _first_frame(bag, connections) -> Optional[str]:
     """Return the frame id of the first decodable scan (reads only as far as that)."""
     for raw in bagio.stream_raw_messages(bag, connections):
-        try:
-            (length,) = struct.unpack_from('<I', raw.data, _FRAME_ID.size)
-            start = _FRAME_ID.size + 4
-            return normalize_frame_id(raw.data[start:start + length].decode('utf-8'))
-        except (struct.error, UnicodeDecodeError):
-            continue
+        scan = _decode_scan(raw.data)
+        if scan is not None:
+            return normalize_frame_id(scan.frame_id)
     return None
 
 
