@@ -28,10 +28,9 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 import genpy
 
 from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
+from lab3_0036465831.ros_io.frames import (TF_STATIC_TOPIC, TF_TOPIC, canonical_topic,
+                                           normalize_frame_id)
 
-TF_TOPIC = '/tf'
-TF_STATIC_TOPIC = '/tf_static'
 TF_TOPICS = (TF_TOPIC, TF_STATIC_TOPIC)
 # tf1's tf/tfMessage has tf2_msgs/TFMessage's fields (and md5sum) under another name.
 TF_TYPES = ('tf2_msgs/TFMessage', 'tf/tfMessage')

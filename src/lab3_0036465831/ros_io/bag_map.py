@@ -26,11 +26,10 @@ from lab3_0036465831.core.occupancy_grid import (DEFAULT_CLEAR_RANGE, GridInfo,
 from lab3_0036465831.core.planar import pose_from_transform
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
-from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
+from lab3_0036465831.ros_io.frames import (TF_STATIC_TOPIC, TF_TOPIC, canonical_topic,
+                                           normalize_frame_id)
 
 SCAN_TYPE = 'sensor_msgs/LaserScan'
-TF_TOPIC = '/tf'
-TF_STATIC_TOPIC = '/tf_static'
 _IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 # tf2 keeps transforms this long (s): longer than any bag, so nothing is dropped as old.
 _CACHE_SECONDS = 10 ** 9

@@ -1,5 +1,8 @@
 """Frame id and topic name helpers shared by the nodes and tools (pure Python, no rospy)."""
 
+TF_TOPIC = '/tf'
+TF_STATIC_TOPIC = '/tf_static'
+
 
 def normalize_frame_id(frame_id) -> str:
     """Return a frame id in the form tf2 accepts in lookups: without leading slashes.

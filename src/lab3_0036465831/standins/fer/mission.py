@@ -26,6 +26,7 @@ from lab3_0036465831.geometry import rotate_translate
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.output_file import atomic_output
 from lab3_0036465831.ros_io import bagwrite
+from lab3_0036465831.ros_io.frames import TF_STATIC_TOPIC, TF_TOPIC
 from lab3_0036465831.standins.fer import floorplan, raycast
 from lab3_0036465831.standins.fer.floorplan import GLASS, FloorPlan
 from lab3_0036465831.core.scan_geometry import beam_angles
@@ -35,8 +36,6 @@ FIXED_FRAME = 'map'
 BASE_FRAME = 'base_link'
 LASER_FRAME = 'laser'
 SCAN_TOPIC = '/scan_front'
-TF_TOPIC = '/tf'
-TF_STATIC_TOPIC = '/tf_static'
 
 # The laser's mount on the robot: ahead of and above the base, looking forward.
 LASER_OFFSET = (0.30, 0.0, 0.25)
