@@ -5,8 +5,10 @@ The simulator runs at speed-up 5 on a 6 m x 4 m room (test/lab3_testing/stage_wo
 topics and types, the node's name /stageros, frames and the tf chain (three /tf messages a
 step, no /tf_static), the LaserScan and Odometry field conventions, sim time at the set
 speed-up, scan ranges against ray casting on the room's wall segments, odometry in Stage's
-world frame one step behind the ground truth, a cmd_vel moving the robot by forward Euler
-steps, the 0.2 s watchdog stopping it, and reset_positions back to the world pose.
+world frame one step behind the ground truth, cmd_vel moving the robot by forward Euler
+steps, one command moving it for the 0.2 s watchdog's two steps only, and reset_positions
+back to the world pose. What is counted is what the robot did (steps moved, steps at
+rest), never how many commands were sent in some wall time: a busy machine only delays.
 """
 import math
 import os
@@ -36,25 +38,25 @@ from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import stage_world as stage_testworld
 from lab3_testing.processes import interrupt_then_kill
+from lab3_testing.waiting import wait_for
 
 PACKAGE = 'lab3_0036465831'
 SIMULATOR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                          'scripts', 'stage_sim.py')
 SPEEDUP = 5.0
 COMMAND = (0.3, 0.4)
+DRIVEN_STEPS = 25   # steps the robot is driven for
+REST_STEPS = 10     # odometry messages without motion that show the robot at rest
 
 
 def yaw_of(orientation):
     return 2.0 * math.atan2(orientation.z, orientation.w)
 
 
-def wait_until(condition, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return condition()
+def moving_indices(odoms):
+    """Return the indices of the odometry messages of steps the robot moved in."""
+    return [i for i, msg in enumerate(odoms)
+            if msg.twist.twist.linear.x != 0.0 or msg.twist.twist.angular.z != 0.0]
 
 
 class Recorder:
@@ -97,26 +99,50 @@ class TestStageInterface(unittest.TestCase):
         cls.sim = subprocess.Popen(
             [sys.executable, SIMULATOR, '_world:=%s' % cls.world_path,
              '_speedup:=%g' % SPEEDUP], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        cls.started = wait_until(lambda: len(cls.recorders['odom'].messages()) >= 10, 30.0)
-        # Drive: one command per clock tick, for 3 s of sim time, then nothing.
+        cls.started = wait_for(lambda: len(cls.recorders['odom'].messages()) >= 10,
+                               'the simulator to publish odometry')
+        # Drive: one command per clock tick until the robot has moved for DRIVEN_STEPS
+        # steps (each step a command was heard for), then nothing. Counting the steps the
+        # robot moved, not the commands sent, holds on a busy machine: a command that came
+        # late (after the watchdog stopped the robot) only makes the drive take longer.
         cls.commanding = True
         cls.command_stamps = []
-        # Every tick answered (no queue drop): the watchdog must not stop the drive.
         cls.clock_driver = rospy.Subscriber('/clock', Clock, cls.drive, queue_size=None)
-        wait_until(lambda: len(cls.command_stamps) >= 30, 60.0)
+        wait_for(lambda: len(moving_indices(cls.recorders['odom'].messages())) >= DRIVEN_STEPS,
+                 'the robot to move for %d steps under cmd_vel' % DRIVEN_STEPS)
         cls.commanding = False
-        # The watchdog's span (0.2 s of sim time) and more, by the odometry's stamps.
-        wait_until(lambda: cls.recorders['odom'].messages()[-1].header.stamp
-                   > cls.command_stamps[-1] + rospy.Duration(1.5), 60.0)
+        cls.clock_driver.unregister()
+        cls.drive_end = cls.wait_for_rest(cls.command_stamps[-1])
+        # The watchdog, by one command on a robot at rest: however late it arrives, it
+        # moves the robot for the watchdog's span of sim time, then the robot stops.
+        twist = Twist()
+        twist.linear.x, twist.angular.z = COMMAND
+        cls.single_stamp = cls.recorders['clock'].messages()[-1].clock
+        cls.cmd_publisher.publish(twist)
+        wait_for(lambda: moving_indices(cls.recorders['odom'].messages()[cls.drive_end:]),
+                 'the one command to move the robot')
+        cls.single_end = cls.wait_for_rest(cls.single_stamp)
         rospy.wait_for_service('reset_positions', 10.0)
         cls.reset_stamp = cls.recorders['odom'].messages()[-1].header.stamp
         rospy.ServiceProxy('reset_positions', Empty)()
-        wait_until(lambda: len([msg for msg in cls.recorders['odom'].messages()
-                                if msg.header.stamp > cls.reset_stamp]) >= 3, 60.0)
+        wait_for(lambda: len([msg for msg in cls.recorders['odom'].messages()
+                              if msg.header.stamp > cls.reset_stamp]) >= 3,
+                 'odometry after reset_positions')
         cls.master_topics = dict(rosgraph.Master('/stage_interface_test').getTopicTypes())
         cls.publications = rosgraph.Master('/stage_interface_test').getSystemState()[0]
         cls.use_sim_time = rospy.get_param('/use_sim_time', None)
         cls.stage = StageSimulation(load_world(cls.world_path))
+
+    @classmethod
+    def wait_for_rest(cls, since):
+        """Wait until the robot has stood still for REST_STEPS odometry messages stamped
+        after ``since``; return how many odometry messages had come by then."""
+        def resting():
+            odoms = cls.recorders['odom'].messages()
+            tail = odoms[-REST_STEPS:]
+            return (len(tail) == REST_STEPS and not moving_indices(tail)
+                    and tail[0].header.stamp > since) and len(odoms)
+        return wait_for(resting, 'the robot to stand still after the commands')
 
     @classmethod
     def drive(cls, msg):
@@ -262,14 +288,11 @@ class TestStageInterface(unittest.TestCase):
         self.assertAlmostEqual(first.position.x, stage_testworld.ROBOT_POSE[0], places=9)
         self.assertAlmostEqual(first.position.y, stage_testworld.ROBOT_POSE[1], places=9)
 
-    def test_cmd_vel_moves_the_robot_by_euler_steps_and_the_watchdog_stops_it(self):
-        odoms = [msg for msg in self.recorders['odom'].messages()
-                 if msg.header.stamp <= self.reset_stamp]
-        moving = [i for i, msg in enumerate(odoms) if msg.twist.twist.linear.x != 0.0]
-        self.assertGreaterEqual(len(moving), 25)
-        for i in moving[:-1]:
-            if i + 1 >= len(odoms):
-                continue
+    def test_cmd_vel_moves_the_robot_by_forward_euler_steps(self):
+        odoms = self.recorders['odom'].messages()[:self.drive_end]
+        moving = moving_indices(odoms)
+        self.assertGreaterEqual(len(moving), DRIVEN_STEPS)
+        for i in moving:
             # The twist at stamp t is the velocity of step t; the next odometry (read after
             # that step's move) is one forward Euler step on: position along the old yaw.
             self.assertAlmostEqual(odoms[i].twist.twist.linear.x, COMMAND[0])
@@ -282,21 +305,27 @@ class TestStageInterface(unittest.TestCase):
             self.assertAlmostEqual(got[1], expected[1], places=9)
             self.assertAlmostEqual(math.remainder(got[2] - expected[2], 2 * math.pi), 0.0,
                                    places=9)
-        # The watchdog: a command holds until 0.2 s of sim time after the clock it came
-        # on, then the robot stands still with a zero twist.
-        last_command = self.command_stamps[-1]
-        after = [msg for msg in odoms if msg.header.stamp > last_command]
-        still = [msg for msg in after
-                 if (msg.header.stamp - last_command).to_sec() > 0.2 + 0.1 + 1e-6]
-        self.assertGreater(len(still), 5)
-        resting = still[0].pose.pose.position
-        for msg in still:
-            self.assertEqual(msg.twist.twist.linear.x, 0.0)
-            self.assertEqual(msg.twist.twist.angular.z, 0.0)
-            self.assertEqual((msg.pose.pose.position.x, msg.pose.pose.position.y),
-                             (resting.x, resting.y))
-        moved_after = [msg for msg in after if msg.twist.twist.linear.x != 0.0]
-        self.assertLessEqual(len(moved_after), 3)
+        # Once the commands stop, the robot rests where it is, with a zero twist.
+        resting = odoms[moving[-1] + 1:]
+        self.assertGreaterEqual(len(resting), REST_STEPS)
+        for msg in resting:
+            self.assertEqual(pose_of(msg.pose.pose), pose_of(resting[0].pose.pose))
+
+    def test_the_watchdog_ends_a_command_after_its_span_of_sim_time(self):
+        # One command moves the robot in the steps within ~base_watchdog_timeout (0.2 s)
+        # of sim time of its arrival: two 0.1 s steps, as the real stageros does.
+        odoms = self.recorders['odom'].messages()[self.drive_end:self.single_end]
+        moving = moving_indices(odoms)
+        self.assertEqual(len(moving), 2, [msg.header.stamp.to_sec() for msg in odoms])
+        self.assertEqual(moving[1], moving[0] + 1)
+        self.assertGreater(odoms[moving[0]].header.stamp, self.single_stamp)
+        start, end = pose_of(odoms[moving[0]].pose.pose), pose_of(odoms[-1].pose.pose)
+        # Two forward Euler steps: chords of 0.03 m at the yaws before and after a turn
+        # of 0.04 rad, so 2 * 0.03 * cos(0.02) apart.
+        self.assertAlmostEqual(math.hypot(end[0] - start[0], end[1] - start[1]),
+                               2 * COMMAND[0] * 0.1 * math.cos(COMMAND[1] * 0.1 / 2), places=9)
+        self.assertAlmostEqual(math.remainder(end[2] - start[2], 2 * math.pi),
+                               2 * COMMAND[1] * 0.1, places=9)
 
     def test_reset_positions_returns_to_the_world_pose(self):
         after = [msg for msg in self.recorders['odom'].messages()
