@@ -21,6 +21,7 @@ from lab3_0036465831.ros_io.msgs import LiveGrid
 POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
+LOOKUP_ATTEMPTS = 3  # lookups of one scan when ROS time moves backwards during them
 # tf2's default cache keeps 10 s. A node that falls behind a fast replay (a busy machine,
 # a -r 40 playback) still has its scans waiting in the socket, and looks each one up at its
 # own stamp: with 10 s, those lookups fail as "extrapolation into the past" although the
@@ -153,16 +154,8 @@ class LaserScanToPoints:
         if self.accumulate_points and (self.scans_since_start - 1) % self.accumulate_every_n:
             return
         self.points_marker.header.stamp = scan.header.stamp
-        # Task 4 c): the laser's pose in the fixed frame at the scan's own stamp.
-        try:
-            laser_pose = self.tf_buffer.lookup_transform(
-                self.lookup_fixed_frame, normalize_frame_id(scan.header.frame_id),
-                scan.header.stamp, LOOKUP_TIMEOUT)
-        except tf2_ros.TransformException as err:
-            print('Tf exception: %s' % err, flush=True)
-            return
-        except rospy.ROSTimeMovedBackwardsException:
-            # The playback restarted during the lookup; the next scan handles the restart.
+        laser_pose = self._lookup_laser_pose(scan)
+        if laser_pose is None:
             return
         pose = pose_from_transform(laser_pose.transform)
         if self.accumulate_points:
@@ -186,6 +179,31 @@ class LaserScanToPoints:
         if self.cloud_publisher is not None and self.publish_gate.is_open:
             self.points_cloud.set_points(self.points_marker.header, self.points_marker.points.xyz)
             self.publish_gate.publish(self.cloud_publisher, self.points_cloud)
+
+    def _lookup_laser_pose(self, scan):
+        """Return the laser's transform in the fixed frame at the scan's own stamp (Task 4
+        c)), or None once the 'Tf exception:' line is printed.
+
+        tf2 waits for the transform on ROS time, and a clock that moves backwards ends that
+        wait early (rospy's ROSTimeMovedBackwardsException): a replay that loops, or two
+        /clock publishers a few ms apart. The lookup is then asked again, so that every
+        scan gets its marker or its line; a looped replay ends it with tf2's own answer.
+        """
+        frame = normalize_frame_id(scan.header.frame_id)
+        for _ in range(LOOKUP_ATTEMPTS):
+            try:
+                return self.tf_buffer.lookup_transform(self.lookup_fixed_frame, frame,
+                                                       scan.header.stamp, LOOKUP_TIMEOUT)
+            except tf2_ros.TransformException as err:
+                print('Tf exception: %s' % err, flush=True)
+                return None
+            except rospy.ROSTimeMovedBackwardsException:
+                continue
+        print('Tf exception: ROS time moved backwards during %d lookups of the transform '
+              'from [%s] to frame [%s] at requested time %d.%09d'
+              % (LOOKUP_ATTEMPTS, frame, self.lookup_fixed_frame, scan.header.stamp.secs,
+                 scan.header.stamp.nsecs), flush=True)
+        return None
 
     def _accumulate(self, x, y):
         """Append the new points to the map marker, within the optional extras' bounds."""

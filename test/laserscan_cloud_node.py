@@ -6,9 +6,11 @@ one accumulating every scan with ~publish_cloud (its topics remapped), and one w
 defaults. Each cloud must carry its marker's header and, read with
 sensor_msgs.point_cloud2.read_points, the marker's points as float32 (x, y, z fields, as
 RViz and pcl read them), which are tf2's reference points of the scan; the accumulated
-cloud the whole map. The default node must not advertise points_cloud at all. A scan whose
-transform came too late for the 0.2 s lookup timeout (a busy machine) gives one 'Tf
-exception:' line and no marker or cloud, by the rule.
+cloud the whole map (a subscriber that falls behind may miss some of the growing maps,
+each of which replaces the one before, but never the last). The default node must not
+advertise points_cloud at all. A scan whose transform came too late for the 0.2 s lookup
+timeout (a busy machine) gives one 'Tf exception:' line and no marker or cloud, by the
+rule.
 """
 import os
 import shutil
@@ -25,6 +27,7 @@ from visualization_msgs.msg import Marker
 
 from lab3_testing import bags, contract, graph, references, scenarios
 from lab3_testing.collectors import Collector, RawCollector, SimClock
+from lab3_testing.laser_runs import answered
 from lab3_testing.paths import PACKAGE
 from lab3_testing.processes import NodeUnderTest
 from lab3_testing.waiting import wait_for
@@ -80,11 +83,21 @@ class TestPublishCloud(unittest.TestCase):
 
     @classmethod
     def answered(cls):
-        def lines(node):
-            return len(contract.tf_exception_lines(node.stdout_lines()))
-        return all(len(collector.messages()) + lines(node) >= len(cls.scans)
-                   for collector, node in ((cls.clouds, cls.nodes[0]),
-                                           (cls.map_clouds, cls.nodes[1])))
+        """Every scan has its cloud or its line from the per-scan node; from the
+        accumulating one, which may drop earlier maps for a subscriber that falls behind,
+        the last scan has its line or its map, and the last map it made has come."""
+        per_scan = cls.clouds.count() + len(
+            contract.tf_exception_lines(cls.nodes[0].stdout_lines()))
+        lines = cls.nodes[1].stdout_lines()
+        if per_scan < len(cls.scans) or not answered(cls.map_clouds, lines,
+                                                     cls.scans[-1].header.stamp, cls.scans):
+            return False
+        processed = cls.schedule.expected(contract.failed_stamps(lines, cls.scans))
+        if not processed:
+            return True  # every lookup failed: no map to wait for (the tests say so)
+        last = cls.scans[processed[-1][0]].header.stamp
+        return all(collector.stamps()[-1:] == [last]
+                   for collector in (cls.map_clouds, cls.map_markers))
 
     @classmethod
     def tearDownClass(cls):
@@ -121,11 +134,13 @@ class TestPublishCloud(unittest.TestCase):
     def test_the_accumulated_cloud_is_the_map(self):
         clouds = self.map_clouds.messages()
         expected_stamps = [self.scans[index].header.stamp for index, _ in self.expected_map]
-        self.assertEqual([cloud.header.stamp for cloud in clouds], expected_stamps)
-        self.assertEqual(self.map_markers.stamps(), expected_stamps)
+        positions = contract.map_positions([cloud.header.stamp for cloud in clouds],
+                                           expected_stamps)
+        contract.map_positions(self.map_markers.stamps(), expected_stamps)
+        print('%d of %d map clouds came' % (len(clouds), len(expected_stamps)))
         self.assert_cloud_is_marker(clouds[-1], self.map_markers.last())
-        sizes = [cloud.width for cloud in clouds]
-        self.assertEqual(sizes, list(np.cumsum([len(points) for _, points in self.expected_map])))
+        sizes = np.cumsum([len(points) for _, points in self.expected_map])
+        self.assertEqual([cloud.width for cloud in clouds], [sizes[i] for i in positions])
         reference = np.vstack([points for _, points in self.expected_map])
         np.testing.assert_allclose(cloud_xyz(clouds[-1])[:, :2], reference, rtol=0, atol=1e-4)
 

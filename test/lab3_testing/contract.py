@@ -111,6 +111,32 @@ def accumulation_schedule(count, every_n, first=0):
     return list(range(first, count, every_n))
 
 
+def map_positions(received, expected):
+    """Return where each received map's stamp is in ``expected`` (the stamps of every map
+    the node published, in order).
+
+    Each map replaces the one before, and a node publishing megabyte maps keeps a short
+    queue per subscriber: a subscriber that falls behind misses some of them. What it gets
+    must still be published maps in order, ending with the last.
+
+    Raises:
+        AssertionError naming the first received stamp that breaks this.
+    """
+    positions, start = [], 0
+    for stamp in received:
+        later = [i for i in range(start, len(expected)) if expected[i] == stamp]
+        if not later:
+            raise AssertionError('map stamped %.6f is not a later published map (expected '
+                                 'one of %s)' % (stamp.to_sec(),
+                                                 [s.to_sec() for s in expected[start:]]))
+        positions.append(later[0])
+        start = later[0] + 1
+    if not positions or positions[-1] != len(expected) - 1:
+        raise AssertionError('the last map (stamped %s) did not come' % (
+            expected[-1].to_sec() if expected else None))
+    return positions
+
+
 def split_at_restarts(messages, field='points'):
     """Split Marker (or Path: field 'poses') messages into runs at each restart.
 

@@ -1,0 +1,147 @@
+#!/usr/bin/env python3
+"""rostest: laserscan_to_points.py answers a scan whose lookup the clock interrupted.
+
+tf2's lookup waits for the transform on ROS time; when /clock moves backwards during that
+wait (a replay that loops, two /clock publishers a few ms apart), rospy ends the wait with
+ROSTimeMovedBackwardsException. The node must still answer the scan: its marker or its
+'Tf exception:' line, never silence. The test is the only /clock here. First a scan comes
+whose transform is not there yet, so its lookup waits (the clock stands still); the clock
+steps back 10 ms (tf2_ros's listener empties its buffer then); then the transforms come
+again and the clock goes on: the scan gets its marker, equal to tf2's reference. A scan
+whose transform is there goes just before it: its marker shows that the node has taken
+the waiting scan. Then a scan whose transform never comes while the clock steps back
+again and again: it gets one 'Tf exception:' line (naming its stamp, where tf2's message
+names one), and the node runs on without a traceback.
+"""
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+import tf2_ros
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker
+
+from lab3_testing import bags, contract, references
+from lab3_testing.collectors import Collector, SimClock
+from lab3_testing.laser_runs import assert_alive_without_traceback, start_node
+from lab3_testing.paths import PACKAGE
+from lab3_testing.waiting import wait_for
+
+START = 100.0
+RANGES = [1.0, 2.0, float('nan'), 3.5, 0.0, 4.0]
+
+
+def scan_at(stamp):
+    return bags.make_scan(stamp, 'laser', RANGES, angle_min=-0.5, angle_increment=0.2)
+
+
+class TestClockBackwards(unittest.TestCase):
+    """A lookup that the clock interrupts is asked again."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.clock = rospy.Publisher('/clock', Clock, queue_size=100)
+        cls.scan_publisher = rospy.Publisher('/scan_front', LaserScan, queue_size=10)
+        cls.tf_publisher = rospy.Publisher('/tf', TFMessage, queue_size=10)
+        cls.markers = Collector('/points', Marker)
+        cls.node = start_node('clock_backwards')
+        wait_for(lambda: (cls.markers.connected()
+                          and cls.scan_publisher.get_num_connections() >= 1
+                          and cls.tf_publisher.get_num_connections() >= 1
+                          and cls.clock.get_num_connections() >= 2),
+                 'the node and the test to connect')
+        cls.set_clock(START)
+        early = [bags.make_transform(stamp, 'map', 'laser', 1.0 + stamp - START, 2.0, 0.0,
+                                     0.3 + stamp - START) for stamp in (START, START + 0.04)]
+        late = [bags.make_transform(START + 0.1, 'map', 'laser', 1.1, 2.0, 0.0, 0.4)]
+        cls.reference = tf2_ros.Buffer(cache_time=rospy.Duration(1e6), debug=False)
+        for transform in early + late:
+            cls.reference.set_transform(transform, 'reference')
+        cls.tf_publisher.publish(TFMessage(transforms=early))
+        # 1. One step back while the lookup waits; the transform comes after it.
+        cls.first = scan_at(START + 0.05)
+        cls.interrupt(scan_at(START + 0.02), cls.first, [START - 0.01])
+        # tf2_ros's listener empties its buffer when the clock moves backwards.
+        cls.tf_publisher.publish(TFMessage(transforms=early + late))
+        SimClock().run_until(lambda: cls.markers.count() >= 2 or cls.lines(),
+                             'the first scan answered', start=START)
+        cls.first_lines = cls.lines()
+        # 2. Steps back again and again, and the transform never comes.
+        cls.second = scan_at(START + 1.0)
+        back = START + 0.5
+        cls.set_clock(back)
+        cls.interrupt(scan_at(START + 0.08), cls.second,
+                      [back - 0.01 * step for step in range(1, 11)])
+        SimClock().run_until(cls.lines, 'the second scan answered', start=back)
+
+    @classmethod
+    def set_clock(cls, seconds):
+        """Publish the clock and wait until the test's own ROS time shows it."""
+        cls.clock.publish(Clock(clock=rospy.Time.from_sec(seconds)))
+        wait_for(lambda: abs(rospy.get_rostime().to_sec() - seconds) < 1e-6,
+                 'ROS time %.2f' % seconds)
+
+    @classmethod
+    def interrupt(cls, ready, waiting, clocks):
+        """Publish the scans ``ready`` (its transform is there) and ``waiting`` (its is
+        not); once the marker of ``ready`` has come, step the clock through ``clocks``.
+
+        The node takes its scans one after the other: by the time its marker of ``ready``
+        reaches the test, the node has read ``waiting`` and waits in its lookup. Until
+        then the clock creeps on by 1 us a step: a lookup that began before its transform
+        came waits for the clock to move (tf2 polls with sleeps of ROS time), and 1 us is
+        nothing to the 0.2 s that ``waiting`` may wait.
+        """
+        count = cls.markers.count()
+        cls.scan_publisher.publish(ready)
+        cls.scan_publisher.publish(waiting)
+        now = [rospy.get_rostime()]
+
+        def ready_answered():
+            if cls.markers.count() > count:
+                return True
+            now[0] += rospy.Duration(0, 1000)
+            cls.clock.publish(Clock(clock=now[0]))
+            return False
+        wait_for(ready_answered, 'the marker of the scan before')
+        for seconds in clocks:
+            cls.set_clock(seconds)
+
+    @classmethod
+    def lines(cls):
+        return contract.tf_exception_lines(cls.node.stdout_lines())
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.node.stop()
+
+    def test_an_interrupted_lookup_is_asked_again(self):
+        self.assertEqual(self.first_lines, [])
+        markers = self.markers.messages()
+        self.assertGreaterEqual(len(markers), 2)
+        self.assertEqual(markers[1].header.stamp, self.first.header.stamp)
+        reference, _ = references.reference_fixed_points(self.reference, 'map', self.first)
+        np.testing.assert_allclose(references.marker_xy(markers[1]), reference, rtol=0,
+                                   atol=1e-6)
+
+    def test_a_lookup_interrupted_again_and_again_gets_its_line(self):
+        lines = self.lines()
+        self.assertEqual(len(lines), 1, lines)
+        # Each step back empties the listener's buffer too: tf2's answer to a lookup that
+        # ends after that is "frame does not exist", which names no stamp.
+        stamp = contract.requested_stamp(lines[0])
+        if stamp is not None:
+            self.assertTrue(contract.stamp_in(self.second.header.stamp, [stamp]), lines)
+        self.assertEqual(self.markers.count(), 3)
+        assert_alive_without_traceback(self, self.node)
+        self.assertEqual(contract.output_problems(self.node.stdout_lines(),
+                                                  contract.laser_startup_lines(), allowed=()),
+                         [])
+
+
+if __name__ == '__main__':
+    rospy.init_node('laserscan_clock_test')
+    rostest.rosrun(PACKAGE, 'laserscan_clock', TestClockBackwards)
