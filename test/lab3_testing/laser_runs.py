@@ -12,7 +12,7 @@ import tempfile
 from visualization_msgs.msg import Marker
 
 from lab3_testing import bags, contract, graph, references, scenarios
-from lab3_testing.collectors import Collector, SimClock
+from lab3_testing.collectors import RawCollector, SimClock
 from lab3_testing.processes import TRACEBACK, NodeUnderTest
 from lab3_testing.waiting import wait_for
 
@@ -57,7 +57,9 @@ class ChainBagRun:
         scenarios.chain_bag(cls.bag_path, **bag_options)
         cls.scans = bags.read_scans(cls.bag_path)
         cls.reference = references.reference_buffer(cls.bag_path)
-        cls.collector = Collector('/points', Marker)
+        # Kept serialised: a subscriber that deserialises each growing map as it comes
+        # falls behind on a busy machine, and the node drops maps for it.
+        cls.collector = RawCollector('/points', Marker)
         cls.clock = SimClock()
         cls.node = start_node(name, params)
         wait_for(cls.collector.connected, 'the node to publish /points')

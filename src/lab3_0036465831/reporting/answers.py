@@ -21,6 +21,14 @@ from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
 from lab3_0036465831.ros_io.bag_map import SCAN_TYPE
 
 
+def _past_the_last(j: int, beam_count: int) -> str:
+    """Return the sentence saying that index j is past the scan's last measurement, or ''."""
+    if j < beam_count:
+        return ''
+    return (' Index j = %d is past the last one: these scans have no measurement j, and the '
+            'angle above is where it would be.' % j)
+
+
 def _number(value: float) -> str:
     """Format a value as rostopic echo prints it (Python's repr), -0.0 as 0.0."""
     return repr(value + 0.0)
@@ -287,7 +295,7 @@ def render(package: str, jmbag: str, fer: BagFacts, stage: BagFacts, stage_sourc
         '%s rad (%s degrees)'
         % (j, j, _number(angle_j), _number(round(math.degrees(angle_j), 9))),
         '- Each scan has %d measurements (indices 0 to %d).'
-        % (fer.beam_count, fer.beam_count - 1),
+        % (fer.beam_count, fer.beam_count - 1) + _past_the_last(j, fer.beam_count),
         '',
         '### g) laserscan_to_points.py for the bag',
         '',

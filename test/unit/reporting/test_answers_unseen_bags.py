@@ -193,3 +193,29 @@ def test_a_robot_that_never_moves_is_played_from_the_start(tmp_path):
     assert 'rosbag play --clock --start 0 parked.bag' in text
     assert 'The robot does not move in parked.bag (11 s long): play it from the start' in text
     assert 'stands still' not in text
+
+
+def test_index_j_past_the_last_measurement_is_said(tmp_path):
+    """30 beams, j = 101: the sheet must not let the angle pass for a measurement's."""
+    path = str(tmp_path / 'short_scans.bag')
+    _robot_bag(path)
+    text = _sheet(path)
+    assert 'Each scan has 30 measurements (indices 0 to 29).' in text
+    assert 'Index j = 101 is past the last one: these scans have no measurement j' in text
+
+
+def test_index_j_within_the_scan_needs_no_note(tmp_path):
+    """1081 beams (the FER bag's count), j = 101: a measurement j exists."""
+    path = str(tmp_path / 'long_scans.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        for tick in range(SCANS):
+            stamp = 50.0 + 0.1 * tick
+            bag.write('/tf', TFMessage(transforms=[
+                _transform(stamp, 'map', 'base_link', (0.05 * tick, 0.0, 0.0)),
+                _transform(stamp, 'base_link', 'laser', (0.1, 0.0, 0.2))]),
+                rospy.Time.from_sec(stamp))
+            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * 1081,
+                                          -2.35, 0.004, 0.1, 10.0), rospy.Time.from_sec(stamp))
+    text = _sheet(path)
+    assert 'Each scan has 1081 measurements (indices 0 to 1080).' in text
+    assert 'past the last one' not in text
