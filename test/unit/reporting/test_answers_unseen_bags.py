@@ -50,6 +50,20 @@ def _robot_bag(path, world='map', base='base_link', laser='laser', header_laser=
             bag.write('/scan', scan, rospy.Time.from_sec(stamp))
 
 
+def _tf_chain_bag(path, position_of, beams=30):
+    """map -> base_link at position_of(tick) and base_link -> laser, both on /tf at 10 Hz,
+    SCANS scans of ``beams`` ranges."""
+    with rosbag.Bag(path, 'w') as bag:
+        for tick in range(SCANS):
+            stamp = 50.0 + 0.1 * tick
+            bag.write('/tf', TFMessage(transforms=[
+                _transform(stamp, 'map', 'base_link', position_of(tick)),
+                _transform(stamp, 'base_link', 'laser', (0.1, 0.0, 0.2))]),
+                rospy.Time.from_sec(stamp))
+            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * beams,
+                                          -1.0, 0.004, 0.1, 10.0), rospy.Time.from_sec(stamp))
+
+
 def _sheet(path):
     facts = bag_facts.read_bag_facts(path, answers.j_of(JMBAG))
     return answers.render('lab3_' + JMBAG, JMBAG, facts, bag_facts.stage_conventions(),
@@ -180,15 +194,7 @@ def test_latched_tf_static_needs_no_note(tmp_path):
 def test_a_robot_that_never_moves_is_played_from_the_start(tmp_path):
     """Skipping the 'still' time of a robot that never moves would skip the whole bag."""
     path = str(tmp_path / 'parked.bag')
-    with rosbag.Bag(path, 'w') as bag:
-        for tick in range(SCANS):
-            stamp = 50.0 + 0.1 * tick
-            bag.write('/tf', TFMessage(transforms=[
-                _transform(stamp, 'map', 'base_link', (1.0, 2.0, 0.0)),
-                _transform(stamp, 'base_link', 'laser', (0.1, 0.0, 0.2))]),
-                rospy.Time.from_sec(stamp))
-            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * 30,
-                                          -1.0, 0.05, 0.1, 10.0), rospy.Time.from_sec(stamp))
+    _tf_chain_bag(path, lambda tick: (1.0, 2.0, 0.0))
     text = _sheet(path)
     assert 'rosbag play --clock --start 0 parked.bag' in text
     assert 'The robot does not move in parked.bag (11 s long): play it from the start' in text
@@ -207,15 +213,7 @@ def test_index_j_past_the_last_measurement_is_said(tmp_path):
 def test_index_j_within_the_scan_needs_no_note(tmp_path):
     """1081 beams (the FER bag's count), j = 101: a measurement j exists."""
     path = str(tmp_path / 'long_scans.bag')
-    with rosbag.Bag(path, 'w') as bag:
-        for tick in range(SCANS):
-            stamp = 50.0 + 0.1 * tick
-            bag.write('/tf', TFMessage(transforms=[
-                _transform(stamp, 'map', 'base_link', (0.05 * tick, 0.0, 0.0)),
-                _transform(stamp, 'base_link', 'laser', (0.1, 0.0, 0.2))]),
-                rospy.Time.from_sec(stamp))
-            bag.write('/scan', laser_scan(rospy.Time.from_sec(stamp), 'laser', [1.0] * 1081,
-                                          -2.35, 0.004, 0.1, 10.0), rospy.Time.from_sec(stamp))
+    _tf_chain_bag(path, lambda tick: (0.05 * tick, 0.0, 0.0), beams=1081)
     text = _sheet(path)
     assert 'Each scan has 1081 measurements (indices 0 to 1080).' in text
     assert 'past the last one' not in text
