@@ -22,6 +22,7 @@ POINT_SCALE = 0.08  # m: visible when a whole floor is in view (Task 4 h)
 POINT_COLOR = (0.0, 0.8, 0.3, 1.0)  # green, opaque
 LOOKUP_TIMEOUT = rospy.Duration(0.2)  # Task 4 c)
 LOOKUP_ATTEMPTS = 3  # lookups of one scan when ROS time moves backwards during them
+RESTART_JUMP = 1.0  # s: a bigger jump back of ROS time is a replay starting over
 # tf2's default cache keeps 10 s. A node that falls behind a fast replay (a busy machine,
 # a -r 40 playback) still has its scans waiting in the socket, and looks each one up at its
 # own stamp: with 10 s, those lookups fail as "extrapolation into the past" although the
@@ -185,9 +186,11 @@ class LaserScanToPoints:
         c)), or None once the 'Tf exception:' line is printed.
 
         tf2 waits for the transform on ROS time, and a clock that moves backwards ends that
-        wait early (rospy's ROSTimeMovedBackwardsException): a replay that loops, or two
-        /clock publishers a few ms apart. The lookup is then asked again, so that every
-        scan gets its marker or its line; a looped replay ends it with tf2's own answer.
+        wait early (rospy's ROSTimeMovedBackwardsException). A small step back (two /clock
+        publishers a few ms apart) does not end the scan's chances: the lookup is asked
+        again, at most LOOKUP_ATTEMPTS times. A jump back of more than RESTART_JUMP is a
+        replay starting over: the scan belongs to the run that ended, and its line says so.
+        Either way every scan gets its marker or its line.
         """
         frame = normalize_frame_id(scan.header.frame_id)
         for _ in range(LOOKUP_ATTEMPTS):
@@ -197,12 +200,16 @@ class LaserScanToPoints:
             except tf2_ros.TransformException as err:
                 print('Tf exception: %s' % err, flush=True)
                 return None
-            except rospy.ROSTimeMovedBackwardsException:
-                continue
-        print('Tf exception: ROS time moved backwards during %d lookups of the transform '
-              'from [%s] to frame [%s] at requested time %d.%09d'
-              % (LOOKUP_ATTEMPTS, frame, self.lookup_fixed_frame, scan.header.stamp.secs,
-                 scan.header.stamp.nsecs), flush=True)
+            except rospy.ROSTimeMovedBackwardsException as err:
+                if err.time > RESTART_JUMP:
+                    reason = 'ROS time moved backwards by %.3f s (the replay restarted)' % (
+                        err.time)
+                    break
+                reason = 'ROS time moved backwards during each of %d lookups' % (
+                    LOOKUP_ATTEMPTS)
+        print('Tf exception: no transform from [%s] to frame [%s] at requested time %d.%09d: '
+              '%s' % (frame, self.lookup_fixed_frame, scan.header.stamp.secs,
+                      scan.header.stamp.nsecs, reason), flush=True)
         return None
 
     def _accumulate(self, x, y):

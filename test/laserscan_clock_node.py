@@ -11,7 +11,8 @@ again and the clock goes on: the scan gets its marker, equal to tf2's reference.
 whose transform is there goes just before it: its marker shows that the node has taken
 the waiting scan. Then a scan whose transform never comes while the clock steps back
 again and again: it gets one 'Tf exception:' line (naming its stamp, where tf2's message
-names one), and the node runs on without a traceback.
+names one), and the node runs on without a traceback. Last, a jump back of 5 s (a replay
+starting over) while a lookup waits: one line at once, naming the scan's stamp.
 """
 import unittest
 
@@ -76,6 +77,17 @@ class TestClockBackwards(unittest.TestCase):
         cls.interrupt(scan_at(START + 0.08), cls.second,
                       [back - 0.01 * step for step in range(1, 11)])
         SimClock().run_until(cls.lines, 'the second scan answered', start=back)
+        cls.second_lines = cls.lines()
+        # 3. A jump back of seconds (a replay starting over) while a lookup waits. (Its
+        # scans are later than the second's: an earlier stamp is the node's restart rule.)
+        cls.tf_publisher.publish(TFMessage(transforms=[
+            bags.make_transform(stamp, 'map', 'laser', 1.5, 2.0, 0.0, 0.5)
+            for stamp in (START + 1.5, START + 1.6)]))
+        cls.third = scan_at(START + 2.0)
+        cls.set_clock(START + 1.6)
+        cls.interrupt(scan_at(START + 1.55), cls.third, [START - 3.4])
+        SimClock().run_until(lambda: len(cls.lines()) > len(cls.second_lines),
+                             'the third scan answered', start=START - 3.4)
 
     @classmethod
     def set_clock(cls, seconds):
@@ -128,18 +140,25 @@ class TestClockBackwards(unittest.TestCase):
                                    atol=1e-6)
 
     def test_a_lookup_interrupted_again_and_again_gets_its_line(self):
-        lines = self.lines()
+        lines = self.second_lines
         self.assertEqual(len(lines), 1, lines)
         # Each step back empties the listener's buffer too: tf2's answer to a lookup that
         # ends after that is "frame does not exist", which names no stamp.
         stamp = contract.requested_stamp(lines[0])
         if stamp is not None:
             self.assertTrue(contract.stamp_in(self.second.header.stamp, [stamp]), lines)
-        self.assertEqual(self.markers.count(), 3)
+        self.assertEqual(self.markers.count(), 4)
         assert_alive_without_traceback(self, self.node)
         self.assertEqual(contract.output_problems(self.node.stdout_lines(),
                                                   contract.laser_startup_lines(), allowed=()),
                          [])
+
+    def test_a_replay_starting_over_ends_the_lookup_with_a_line_naming_the_scan(self):
+        lines = self.lines()[len(self.second_lines):]
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn('ROS time moved backwards by 5.0', lines[0])
+        self.assertTrue(contract.stamp_in(self.third.header.stamp,
+                                          [contract.requested_stamp(lines[0])]), lines)
 
 
 if __name__ == '__main__':

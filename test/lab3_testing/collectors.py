@@ -5,6 +5,7 @@ import rospy
 from rosgraph_msgs.msg import Clock
 
 from lab3_0036465831.ros_io.msgs import header_stamp, marker_points
+from lab3_testing import graph
 from lab3_testing.bags import as_time
 from lab3_testing.waiting import DEFAULT_TIMEOUT, wait_for
 
@@ -152,6 +153,11 @@ class SimClock:
             The condition's value, or raises AssertionError naming ``what`` at the deadline.
         """
         now = [as_time(start)]
+        # A player's last /clock messages must be read first: read after this clock's,
+        # they would move the nodes' ROS time backwards (and tf2_ros's listener empties
+        # its buffer when that happens).
+        wait_for(lambda: not graph.clock_from_gone_publishers(),
+                 "every node to read a finished player's /clock to its end", timeout)
 
         def ticked():
             value = condition()

@@ -1,4 +1,6 @@
 """What the master knows about the nodes under test."""
+from xmlrpc.client import ServerProxy
+
 import rosgraph
 import rospy
 
@@ -21,3 +23,35 @@ def wait_for_subscriptions(node_names, topics, timeout=DEFAULT_TIMEOUT):
     """Wait until every node subscribes to every topic (e.g. before playing a bag)."""
     wait_for(lambda: subscribed(node_names, topics),
              '%s to subscribe to %s' % (', '.join(node_names), ', '.join(topics)), timeout)
+
+
+def _uri(uri):
+    return uri.rstrip('/')
+
+
+def clock_from_gone_publishers():
+    """Return the nodes still connected to a /clock publisher that has left the graph.
+
+    A finished ``rosbag play`` unregisters, but its last /clock messages may still be on
+    their way to a node, on their own connection: a clock the test then publishes can
+    reach the node first, and the player's later-read message moves the node's ROS time
+    backwards. A node drops the connection once it has read it to its end.
+    """
+    master = rosgraph.Master(rospy.get_name())
+    publishers, subscribers, _ = master.getSystemState()
+    live = set()
+    for node in dict(publishers).get('/clock', []):
+        try:
+            live.add(_uri(master.lookupNode(node)))
+        except (rosgraph.MasterError, OSError):
+            pass
+    connected = []
+    for node in dict(subscribers).get('/clock', []):
+        try:
+            _, _, bus = ServerProxy(master.lookupNode(node)).getBusInfo(rospy.get_name())
+        except (rosgraph.MasterError, OSError):
+            continue  # a node that is gone reads nothing more
+        if any(link[4] == '/clock' and link[2] == 'i' and _uri(link[1]) not in live
+               for link in bus):
+            connected.append(node)
+    return connected
