@@ -10,11 +10,45 @@ from visualization_msgs.msg import Marker
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import ArrayMarker
 from lab3_0036465831.ros_io.publish_gate import PublishGate
-from lab3_0036465831.core.trajectory import path_publish_due, plan_trajectory_step
+from lab3_0036465831.core.trajectory import (path_publish_due, plan_trajectory_step,
+                                             stamps_restart)
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
 LINE_WIDTH_M = 0.15
 LINE_COLOR_RGB = (1.0, 0.4, 0.0)  # orange
+
+
+class RestartingTransformListener(tf2_ros.TransformListener):
+    """tf2_ros's TransformListener that also starts over when the stamps do.
+
+    tf2_ros empties its buffer when ROS time moves backwards. When a frame's transforms
+    go back in time while ROS time does not (a recording whose stamps start over, a
+    second play without --clock), tf2 would keep the earlier run's newest transforms as
+    the latest: the trajectory would stand still at the old run's end and never restart.
+    Such transforms (more than STAMP_RESTART_JUMP back) empty the buffer too; the static
+    transforms received so far are put back, since they are not sent again.
+    """
+
+    def __init__(self, buffer):
+        self.latest = {}    # child frame -> newest stamp (s) of its /tf transforms
+        self.statics = {}   # child frame -> its latest /tf_static transform
+        super().__init__(buffer)
+
+    def callback(self, data):
+        child_stamps = [(t.child_frame_id, t.header.stamp.to_sec()) for t in data.transforms]
+        if stamps_restart(self.latest, child_stamps):
+            self.buffer.clear()
+            self.latest.clear()
+            for transform in list(self.statics.values()):
+                self.buffer.set_transform_static(transform, 'kept static')
+        for child, stamp in child_stamps:
+            self.latest[child] = max(stamp, self.latest.get(child, stamp))
+        super().callback(data)
+
+    def static_callback(self, data):
+        for transform in data.transforms:
+            self.statics[transform.child_frame_id] = transform
+        super().static_callback(data)
 
 
 class TrajectoryVisualization:
@@ -23,7 +57,8 @@ class TrajectoryVisualization:
     A 30 Hz timer looks up the latest pose of the robot frame in the fixed frame and
     appends the position to a persistent LINE_STRIP marker whenever it has changed.
     When the transform's time is older than the marker's, the bag or the simulation
-    restarted and the trajectory starts over.
+    restarted and the trajectory starts over (also when only the stamps start over, not
+    ROS time: see RestartingTransformListener).
 
     ROS parameters:
         ~fixed_frame_id (str, default 'map'): the world frame the trajectory is drawn in.
@@ -53,7 +88,7 @@ class TrajectoryVisualization:
 
         # Task 2 f)
         self.tf_buffer = tf2_ros.Buffer()
-        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.tf_listener = RestartingTransformListener(self.tf_buffer)
 
         # Task 2 j): the marker persists between timer callbacks; its stamp starts at
         # rospy.Time(0), earlier than any transform (Task 2 i). An ArrayMarker keeps its

@@ -4,7 +4,7 @@ The node looks up the robot's pose 30 times a second and keeps the trajectory as
 points of a persistent marker. These functions decide, from plain values, what a lookup
 does to that trajectory, so the rules can be tested without a ROS master.
 """
-from typing import NamedTuple, Optional, Sequence, Tuple
+from typing import Dict, NamedTuple, Optional, Sequence, Tuple
 
 Position = Tuple[float, float, float]
 
@@ -12,6 +12,9 @@ Position = Tuple[float, float, float]
 # robot comes to rest or the trajectory restarts), not on every one: serialising a
 # path of thousands of PoseStamped takes milliseconds, too much to repeat at 30 Hz.
 PATH_PUBLISH_EVERY = 10
+# A frame's transforms whose stamps go back by more than this (s) start a new run (a
+# recording whose stamps start over, a second play without --clock).
+STAMP_RESTART_JUMP = 1.0
 
 
 class TrajectoryStep(NamedTuple):
@@ -63,3 +66,20 @@ def path_publish_due(unpublished_poses: int, step: TrajectoryStep,
     if not step.append:
         return unpublished_poses > 0
     return unpublished_poses >= every
+
+
+def stamps_restart(latest: Dict[str, float], child_stamps: Sequence[Tuple[str, float]],
+                   jump: float = STAMP_RESTART_JUMP) -> bool:
+    """Decide whether transforms that just came start their frames' stamps over.
+
+    Args:
+        latest: the newest stamp (s) seen so far for each child frame.
+        child_stamps: (child frame, stamp in s) of the transforms that just came.
+        jump: how far back (s) a frame's stamp must go to count as a restart; less is
+            jitter between publishers, not a recording that starts over.
+
+    Returns:
+        True when some child frame's stamp is more than ``jump`` older than its newest.
+    """
+    return any(child in latest and stamp < latest[child] - jump
+               for child, stamp in child_stamps)

@@ -3,7 +3,7 @@ import pytest
 import rospy
 
 from lab3_0036465831.core.trajectory import (PATH_PUBLISH_EVERY, TrajectoryStep, path_publish_due,
-                                             plan_trajectory_step)
+                                             plan_trajectory_step, stamps_restart)
 
 EARLY = rospy.Time(100, 0)
 LATE = rospy.Time(100, 500000000)
@@ -65,3 +65,19 @@ def test_path_publishes_every_n_poses_while_moving_and_once_at_rest():
             published.append(index)
             unpublished = 0
     assert published == [9, 19, 25]
+
+
+def test_stamps_that_start_over_are_a_restart():
+    latest = {'base_link': 12.0, 'odom': 12.0}
+    assert stamps_restart(latest, [('base_link', 10.0)])
+    assert stamps_restart(latest, [('odom', 12.0), ('base_link', 10.9)])
+
+
+def test_jitter_new_frames_and_forward_stamps_are_not_a_restart():
+    latest = {'base_link': 12.0}
+    assert not stamps_restart(latest, [('base_link', 11.5)])       # 0.5 s back: jitter
+    assert not stamps_restart(latest, [('base_link', 11.0)])       # exactly the jump
+    assert not stamps_restart(latest, [('laser', 0.0)])            # a frame not seen yet
+    assert not stamps_restart(latest, [('base_link', 12.5)])
+    assert not stamps_restart({}, [('base_link', 0.0)])
+    assert stamps_restart(latest, [('base_link', 11.5)], jump=0.25)
