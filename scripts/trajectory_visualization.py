@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
 """Task 2: draw the robot's trajectory, looked up in tf, as a LINE_STRIP marker."""
+import threading
+import time
+
 import rospy
 import tf2_ros
 from geometry_msgs.msg import Point, PoseStamped
@@ -10,8 +13,8 @@ from visualization_msgs.msg import Marker
 from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.ros_io.markers import ArrayMarker
 from lab3_0036465831.ros_io.publish_gate import PublishGate
-from lab3_0036465831.core.trajectory import (path_publish_due, plan_trajectory_step,
-                                             stamps_restart)
+from lab3_0036465831.core.trajectory import (StampWatch, path_publish_due,
+                                             plan_trajectory_step)
 
 LOOKUP_RATE_HZ = 30.0  # Task 2 g)
 LINE_WIDTH_M = 0.15
@@ -25,30 +28,26 @@ class RestartingTransformListener(tf2_ros.TransformListener):
     go back in time while ROS time does not (a recording whose stamps start over, a
     second play without --clock), tf2 would keep the earlier run's newest transforms as
     the latest: the trajectory would stand still at the old run's end and never restart.
-    Such transforms (more than STAMP_RESTART_JUMP back) empty the buffer too; the static
-    transforms received so far are put back, since they are not sent again.
+    Such transforms (core.trajectory.StampWatch says which) empty the buffer too; tf2's
+    clear keeps the static transforms.
     """
 
     def __init__(self, buffer):
-        self.latest = {}    # child frame -> newest stamp (s) of its /tf transforms
-        self.statics = {}   # child frame -> its latest /tf_static transform
+        self.stamp_watch = StampWatch()
+        # /tf messages of several publishers come in on threads of their own.
+        self.stamp_lock = threading.Lock()
         super().__init__(buffer)
 
     def callback(self, data):
+        publisher = data._connection_header.get('callerid', '')
         child_stamps = [(t.child_frame_id, t.header.stamp.to_sec()) for t in data.transforms]
-        if stamps_restart(self.latest, child_stamps):
-            self.buffer.clear()
-            self.latest.clear()
-            for transform in list(self.statics.values()):
-                self.buffer.set_transform_static(transform, 'kept static')
-        for child, stamp in child_stamps:
-            self.latest[child] = max(stamp, self.latest.get(child, stamp))
-        super().callback(data)
-
-    def static_callback(self, data):
-        for transform in data.transforms:
-            self.statics[transform.child_frame_id] = transform
-        super().static_callback(data)
+        wall = time.monotonic()
+        with self.stamp_lock:
+            if self.stamp_watch.restarts(publisher, wall, child_stamps):
+                self.buffer.clear()
+                self.stamp_watch.clear()
+            self.stamp_watch.note(publisher, wall, child_stamps)
+            super().callback(data)
 
 
 class TrajectoryVisualization:

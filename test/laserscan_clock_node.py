@@ -33,6 +33,7 @@ from lab3_testing.waiting import wait_for
 
 START = 100.0
 RANGES = [1.0, 2.0, float('nan'), 3.5, 0.0, 4.0]
+SETTLE_STEPS = 150
 
 
 def scan_at(stamp):
@@ -67,8 +68,10 @@ class TestClockBackwards(unittest.TestCase):
         cls.interrupt(scan_at(START + 0.02), cls.first, [START - 0.01])
         # tf2_ros's listener empties its buffer when the clock moves backwards.
         cls.tf_publisher.publish(TFMessage(transforms=early + late))
+        # Slowly (1 ms of ROS time a poll): the retried lookup's 0.2 s must leave the
+        # transforms, published just now on their own connection, time to arrive.
         SimClock().run_until(lambda: cls.markers.count() >= 2 or cls.lines(),
-                             'the first scan answered', start=START)
+                             'the first scan answered', start=START, step=0.001)
         cls.first_lines = cls.lines()
         # 2. Steps back again and again, and the transform never comes.
         cls.second = scan_at(START + 1.0)
@@ -99,26 +102,38 @@ class TestClockBackwards(unittest.TestCase):
     @classmethod
     def interrupt(cls, ready, waiting, clocks):
         """Publish the scans ``ready`` (its transform is there) and ``waiting`` (its is
-        not); once the marker of ``ready`` has come, step the clock through ``clocks``.
+        not); once the node has had ample time to take ``waiting`` into its lookup, step
+        the clock through ``clocks``.
 
-        The node takes its scans one after the other: by the time its marker of ``ready``
-        reaches the test, the node has read ``waiting`` and waits in its lookup. Until
-        then the clock creeps on by 1 us a step: a lookup that began before its transform
-        came waits for the clock to move (tf2 polls with sleeps of ROS time), and 1 us is
-        nothing to the 0.2 s that ``waiting`` may wait.
+        The node takes its scans one after the other: once its marker of ``ready`` has
+        come, it reads ``waiting`` next and waits in its lookup. The clock creeps on
+        meanwhile, by 1 us a poll until that marker comes (a lookup that began before its
+        transform came waits for the clock to move: tf2 polls with sleeps of ROS time),
+        then by SETTLE_STEPS steps of 1 ms (1.5 s of wall time or more): 0.15 s of ROS
+        time, within the 0.2 s that ``waiting`` may wait, so it still waits after them.
         """
         count = cls.markers.count()
         cls.scan_publisher.publish(ready)
         cls.scan_publisher.publish(waiting)
         now = [rospy.get_rostime()]
+        settled = [0]
+
+        def creep(step):
+            now[0] += step
+            cls.clock.publish(Clock(clock=now[0]))
 
         def ready_answered():
             if cls.markers.count() > count:
                 return True
-            now[0] += rospy.Duration(0, 1000)
-            cls.clock.publish(Clock(clock=now[0]))
+            creep(rospy.Duration(0, 1000))
             return False
+
+        def settled_in_lookup():
+            settled[0] += 1
+            creep(rospy.Duration(0, 1000000))
+            return settled[0] >= SETTLE_STEPS
         wait_for(ready_answered, 'the marker of the scan before')
+        wait_for(settled_in_lookup, 'the clock to creep on', interval=0.01)
         for seconds in clocks:
             cls.set_clock(seconds)
 
@@ -156,7 +171,8 @@ class TestClockBackwards(unittest.TestCase):
     def test_a_replay_starting_over_ends_the_lookup_with_a_line_naming_the_scan(self):
         lines = self.lines()[len(self.second_lines):]
         self.assertEqual(len(lines), 1, lines)
-        self.assertIn('ROS time moved backwards by 5.0', lines[0])
+        self.assertRegex(lines[0], r'ROS time moved backwards by 5\.\d{3} s \(the replay '
+                                   r'restarted\)$')
         self.assertTrue(contract.stamp_in(self.third.header.stamp,
                                           [contract.requested_stamp(lines[0])]), lines)
 

@@ -156,8 +156,15 @@ class SimClock:
         # A player's last /clock messages must be read first: read after this clock's,
         # they would move the nodes' ROS time backwards (and tf2_ros's listener empties
         # its buffer when that happens).
-        wait_for(lambda: not graph.clock_from_gone_publishers(),
-                 "every node to read a finished player's /clock to its end", timeout)
+        # Twice in a row: a node may drop such a connection while its last batch of
+        # messages is still being handed to the callbacks.
+        quiet = [0]
+
+        def players_read():
+            quiet[0] = 0 if graph.clock_from_gone_publishers() else quiet[0] + 1
+            return quiet[0] >= 2
+        wait_for(players_read, "every node to read a finished player's /clock to its end",
+                 timeout)
 
         def ticked():
             value = condition()

@@ -1,5 +1,5 @@
 """What the master knows about the nodes under test."""
-from xmlrpc.client import ServerProxy
+import xmlrpc.client
 
 import rosgraph
 import rospy
@@ -25,6 +25,18 @@ def wait_for_subscriptions(node_names, topics, timeout=DEFAULT_TIMEOUT):
              '%s to subscribe to %s' % (', '.join(node_names), ', '.join(topics)), timeout)
 
 
+XMLRPC_TIMEOUT = 10.0  # s: a node that does not answer its API in this time is taken as gone
+
+
+class _TimeoutTransport(xmlrpc.client.Transport):
+    """An XML-RPC transport whose connections give up after XMLRPC_TIMEOUT."""
+
+    def make_connection(self, host):
+        connection = super().make_connection(host)
+        connection.timeout = XMLRPC_TIMEOUT
+        return connection
+
+
 def _uri(uri):
     return uri.rstrip('/')
 
@@ -48,9 +60,11 @@ def clock_from_gone_publishers():
     connected = []
     for node in dict(subscribers).get('/clock', []):
         try:
-            _, _, bus = ServerProxy(master.lookupNode(node)).getBusInfo(rospy.get_name())
-        except (rosgraph.MasterError, OSError):
-            continue  # a node that is gone reads nothing more
+            proxy = xmlrpc.client.ServerProxy(master.lookupNode(node),
+                                              transport=_TimeoutTransport())
+            _, _, bus = proxy.getBusInfo(rospy.get_name())
+        except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+            continue  # a node that is gone (or does not answer) reads nothing more
         if any(link[4] == '/clock' and link[2] == 'i' and _uri(link[1]) not in live
                for link in bus):
             connected.append(node)

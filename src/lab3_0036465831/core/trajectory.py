@@ -68,18 +68,46 @@ def path_publish_due(unpublished_poses: int, step: TrajectoryStep,
     return unpublished_poses >= every
 
 
-def stamps_restart(latest: Dict[str, float], child_stamps: Sequence[Tuple[str, float]],
-                   jump: float = STAMP_RESTART_JUMP) -> bool:
-    """Decide whether transforms that just came start their frames' stamps over.
+class StampWatch:
+    """Whether /tf transforms that just came start their frames' stamps over.
 
-    Args:
-        latest: the newest stamp (s) seen so far for each child frame.
-        child_stamps: (child frame, stamp in s) of the transforms that just came.
-        jump: how far back (s) a frame's stamp must go to count as a restart; less is
-            jitter between publishers, not a recording that starts over.
-
-    Returns:
-        True when some child frame's stamp is more than ``jump`` older than its newest.
+    For each child frame it keeps the newest stamp, who sent it and when (wall s). A
+    transform more than ``jump`` seconds older than its frame's newest starts a new run
+    when it comes from the same publisher (a recording whose stamps start over), or when
+    that publisher has not sent the frame for ``jump`` wall seconds (a second replay, a
+    new publisher). Two publishers both sending the frame, one behind the other, are
+    not a restart: clearing on each switch between them would empty tf over and over.
     """
-    return any(child in latest and stamp < latest[child] - jump
-               for child, stamp in child_stamps)
+
+    def __init__(self, jump: float = STAMP_RESTART_JUMP):
+        """``jump``: seconds of stamp (and of wall time) that make a restart."""
+        self.jump = jump
+        self.latest: Dict[str, Tuple[float, str, float]] = {}
+
+    def restarts(self, publisher: str, wall: float,
+                 child_stamps: Sequence[Tuple[str, float]]) -> bool:
+        """Return whether (child frame, stamp s) from ``publisher``, heard at ``wall`` s,
+        start a new run."""
+        for child, stamp in child_stamps:
+            seen = self.latest.get(child)
+            if seen is None:
+                continue
+            newest, sender, heard = seen
+            if stamp < newest - self.jump and (sender == publisher
+                                               or wall - heard > self.jump):
+                return True
+        return False
+
+    def note(self, publisher: str, wall: float,
+             child_stamps: Sequence[Tuple[str, float]]) -> None:
+        """Remember transforms that came (after ``restarts`` was asked about them)."""
+        for child, stamp in child_stamps:
+            seen = self.latest.get(child)
+            if seen is None or stamp >= seen[0]:
+                self.latest[child] = (stamp, publisher, wall)
+            elif seen[1] == publisher:
+                self.latest[child] = (seen[0], publisher, wall)  # still sending
+
+    def clear(self) -> None:
+        """Forget every frame (a new run begins)."""
+        self.latest.clear()

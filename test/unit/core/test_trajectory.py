@@ -3,7 +3,7 @@ import pytest
 import rospy
 
 from lab3_0036465831.core.trajectory import (PATH_PUBLISH_EVERY, TrajectoryStep, path_publish_due,
-                                             plan_trajectory_step, stamps_restart)
+                                             plan_trajectory_step, StampWatch)
 
 EARLY = rospy.Time(100, 0)
 LATE = rospy.Time(100, 500000000)
@@ -67,17 +67,47 @@ def test_path_publishes_every_n_poses_while_moving_and_once_at_rest():
     assert published == [9, 19, 25]
 
 
-def test_stamps_that_start_over_are_a_restart():
-    latest = {'base_link': 12.0, 'odom': 12.0}
-    assert stamps_restart(latest, [('base_link', 10.0)])
-    assert stamps_restart(latest, [('odom', 12.0), ('base_link', 10.9)])
+def test_stamps_that_start_over_from_the_same_publisher_are_a_restart():
+    watch = StampWatch()
+    watch.note('/play', 0.0, [('base_link', 12.0), ('odom', 12.0)])
+    assert watch.restarts('/play', 0.1, [('base_link', 10.0)])
+    assert watch.restarts('/play', 0.1, [('odom', 12.0), ('base_link', 10.9)])
 
 
 def test_jitter_new_frames_and_forward_stamps_are_not_a_restart():
-    latest = {'base_link': 12.0}
-    assert not stamps_restart(latest, [('base_link', 11.5)])       # 0.5 s back: jitter
-    assert not stamps_restart(latest, [('base_link', 11.0)])       # exactly the jump
-    assert not stamps_restart(latest, [('laser', 0.0)])            # a frame not seen yet
-    assert not stamps_restart(latest, [('base_link', 12.5)])
-    assert not stamps_restart({}, [('base_link', 0.0)])
-    assert stamps_restart(latest, [('base_link', 11.5)], jump=0.25)
+    watch = StampWatch()
+    watch.note('/play', 0.0, [('base_link', 12.0)])
+    assert not watch.restarts('/play', 0.1, [('base_link', 11.5)])   # 0.5 s back: jitter
+    assert not watch.restarts('/play', 0.1, [('base_link', 11.0)])   # exactly the jump
+    assert not watch.restarts('/play', 0.1, [('laser', 0.0)])        # a frame not seen yet
+    assert not watch.restarts('/play', 0.1, [('base_link', 12.5)])
+    assert not StampWatch().restarts('/play', 0.1, [('base_link', 0.0)])
+    assert StampWatch(jump=0.25).restarts('/x', 0.0, []) is False
+
+
+def test_a_second_publisher_behind_the_first_is_no_restart_while_the_first_sends():
+    watch = StampWatch()
+    for tick in range(5):
+        wall = 0.1 * tick
+        assert not watch.restarts('/live', wall, [('base_link', 100.0 + wall)])
+        watch.note('/live', wall, [('base_link', 100.0 + wall)])
+        assert not watch.restarts('/bag', wall, [('base_link', 10.0 + wall)])
+        watch.note('/bag', wall, [('base_link', 10.0 + wall)])
+    assert watch.latest['base_link'][:2] == (100.4, '/live')
+
+
+def test_a_new_publisher_once_the_old_one_is_silent_is_a_restart():
+    watch = StampWatch()
+    watch.note('/play_1', 5.0, [('base_link', 40.0)])
+    assert not watch.restarts('/play_2', 5.5, [('base_link', 10.0)])  # the old one may go on
+    assert watch.restarts('/play_2', 6.5, [('base_link', 10.0)])      # silent for 1.5 s
+
+
+def test_an_old_stamp_from_the_same_publisher_keeps_it_heard():
+    watch = StampWatch()
+    watch.note('/a', 0.0, [('base_link', 20.0)])
+    watch.note('/a', 3.0, [('base_link', 19.5)])                        # jitter, still sending
+    assert watch.latest['base_link'] == (20.0, '/a', 3.0)
+    assert not watch.restarts('/b', 3.5, [('base_link', 5.0)])
+    watch.clear()
+    assert watch.latest == {}
