@@ -33,7 +33,7 @@ from lab3_testing.waiting import wait_for
 
 START = 100.0
 RANGES = [1.0, 2.0, float('nan'), 3.5, 0.0, 4.0]
-SETTLE_STEPS = 150
+SETTLE_STEPS = 100
 
 
 def scan_at(stamp):
@@ -106,11 +106,12 @@ class TestClockBackwards(unittest.TestCase):
         the clock through ``clocks``.
 
         The node takes its scans one after the other: once its marker of ``ready`` has
-        come, it reads ``waiting`` next and waits in its lookup. The clock creeps on
-        meanwhile, by 1 us a poll until that marker comes (a lookup that began before its
-        transform came waits for the clock to move: tf2 polls with sleeps of ROS time),
-        then by SETTLE_STEPS steps of 1 ms (1.5 s of wall time or more): 0.15 s of ROS
-        time, within the 0.2 s that ``waiting`` may wait, so it still waits after them.
+        come, it reads ``waiting`` next and waits in its lookup. The clock creeps on by
+        1 ms a poll meanwhile: until that marker comes (a lookup that began before its
+        transform came waits for the clock to move: tf2 polls with 2 ms sleeps of ROS
+        time), then SETTLE_STEPS more (1 s of wall time or more). That is 0.1 s of ROS
+        time, and some ms more while the marker was on its way: within the 0.2 s that
+        ``waiting`` may wait, so it still waits after them.
         """
         count = cls.markers.count()
         cls.scan_publisher.publish(ready)
@@ -125,7 +126,7 @@ class TestClockBackwards(unittest.TestCase):
         def ready_answered():
             if cls.markers.count() > count:
                 return True
-            creep(rospy.Duration(0, 1000))
+            creep(rospy.Duration(0, 1000000))
             return False
 
         def settled_in_lookup():
