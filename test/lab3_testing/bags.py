@@ -1,6 +1,5 @@
 """Bags written by the tests, read back, and played with rosbag play."""
 import math
-import subprocess
 
 import genpy
 import rosbag
@@ -8,6 +7,7 @@ import rospy
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
+from lab3_testing import graph
 from lab3_testing.processes import ChildProcess
 
 SCAN_TOPIC = '/scan_front'
@@ -88,23 +88,36 @@ def bag_span(path):
 def play(path, *options, timeout=300.0, wait_for_subscribers=True):
     """Play a bag with --clock to its end (stdin closed: rosbag reads keys from it).
 
-    With ``wait_for_subscribers``, rosbag play waits until every topic of the bag has a
-    subscriber, so the nodes under test hear everything.
+    With ``wait_for_subscribers`` the playback begins once every node that subscribes to
+    one of the bag's topics (or /clock) is connected to the player (see ``player``).
     """
-    command = ['rosbag', 'play', '--clock', '--quiet']
-    if wait_for_subscribers:
-        command.append('--wait-for-subscribers')
-    subprocess.run(command + list(options) + [path], stdin=subprocess.DEVNULL,
-                   stdout=subprocess.DEVNULL, check=True, timeout=timeout)
+    child = player(path, *options, wait_for_subscribers=wait_for_subscribers)
+    try:
+        status = child.wait(timeout)
+        if status != 0:
+            raise AssertionError('rosbag play %s ended with %s: %s'
+                                 % (path, status, child.stderr_text()[-500:]))
+    finally:
+        child.stop()
 
 
 def player(path, *options, wait_for_subscribers=True):
     """Start ``rosbag play --clock`` (e.g. with --loop) as a child process; return it.
 
-    With ``wait_for_subscribers`` it waits for a subscriber on every topic of the bag (and
-    then ignores SIGINT until it has them: stopping it kills it).
+    With ``wait_for_subscribers`` it starts paused and goes on once every node that
+    subscribes to one of the bag's topics (or /clock) is connected to it, so that the
+    nodes under test hear everything (graph.resume_when_connected).
     """
     command = ['rosbag', 'play', '--clock', '--quiet']
     if wait_for_subscribers:
-        command.append('--wait-for-subscribers')
-    return ChildProcess(command + list(options) + [path])
+        command.append('--pause')
+    child = ChildProcess(command + list(options) + [path])
+    if wait_for_subscribers:
+        with rosbag.Bag(path) as bag:
+            topics = sorted(bag.get_type_and_topic_info()[1]) + ['/clock']
+        try:
+            graph.resume_when_connected(child, topics)
+        except BaseException:
+            child.stop()
+            raise
+    return child

@@ -1,8 +1,10 @@
 """What the master knows about the nodes under test."""
+import os
 import xmlrpc.client
 
 import rosgraph
 import rospy
+from std_srvs.srv import SetBool
 
 from lab3_testing.waiting import DEFAULT_TIMEOUT, wait_for
 
@@ -69,3 +71,55 @@ def clock_from_gone_publishers():
                for link in bus):
             connected.append(node)
     return connected
+
+
+def _node_api(master, node):
+    return xmlrpc.client.ServerProxy(master.lookupNode(node), transport=_TimeoutTransport())
+
+
+def _player_of(master, session_id):
+    """Return the name of the rosbag play node running in session ``session_id``, or None."""
+    publishers, _, _ = master.getSystemState()
+    for node in dict(publishers).get('/clock', []):
+        if not node.startswith('/play_'):
+            continue
+        try:
+            _, _, pid = _node_api(master, node).getPid(rospy.get_name())
+            if os.getsid(pid) == session_id:
+                return node
+        except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+            continue
+    return None
+
+
+def _unconnected(master, player, topics):
+    """Return the (topic, node) pairs that subscribe to a topic but are not connected to
+    ``player`` yet."""
+    _, subscribers, _ = master.getSystemState()
+    _, _, bus = _node_api(master, player).getBusInfo(rospy.get_name())
+    connected = {(link[4], link[1]) for link in bus if link[2] == 'o'}
+    return [(topic, node) for topic in topics for node in dict(subscribers).get(topic, [])
+            if node != player and (topic, node) not in connected]
+
+
+def resume_when_connected(child, topics, timeout=DEFAULT_TIMEOUT):
+    """Let a ``rosbag play --pause`` (``child``, a ChildProcess) go on once every node that
+    subscribes to one of ``topics`` is connected to it.
+
+    rosbag's own --wait-for-subscribers waits for one subscriber per topic: the nodes that
+    connect after it has begun miss the start of the bag (seen on a busy machine: half a
+    second of scans and tf lost by two of three nodes).
+    """
+    master = rosgraph.Master(rospy.get_name())
+
+    def player():
+        if child.wait(0) is not None:
+            raise AssertionError('rosbag play ended before it began: %s'
+                                 % child.stderr_text()[-500:])
+        return _player_of(master, child.pid)
+    name = wait_for(player, 'rosbag play to register', timeout)
+    wait_for(lambda: not _unconnected(master, name, topics),
+             'every subscriber to connect to %s' % name, timeout)
+    service = name + '/pause_playback'
+    rospy.wait_for_service(service, timeout)
+    rospy.ServiceProxy(service, SetBool)(False)
