@@ -44,7 +44,7 @@ class TestFerBagPlayback(unittest.TestCase):
             cls.static = next(bag.read_messages(topics=['/tf_static']))[1].transforms[0]
         cls.lock = threading.Lock()
         cls.scans = []
-        # Subscribers on every topic, so that --wait-for-subscribers starts the playback.
+        # Subscribers on every topic: the playback starts once each is connected to it.
         cls.subscribers = [rospy.Subscriber('/scan_front', LaserScan, cls._on_scan,
                                             queue_size=None),
                            rospy.Subscriber('/tf', TFMessage, lambda _: None),

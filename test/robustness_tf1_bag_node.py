@@ -93,7 +93,7 @@ class TestTf1Bag(unittest.TestCase):
         cls.scans = bags.read_scans(cls.bag_path, '/base_scan')
         cls.reference = references.reference_buffer(cls.bag_path)
         cls.points = Collector('/points', Marker)
-        # rosbag play --wait-for-subscribers waits for one on every topic of the bag.
+        # A subscriber on every topic of the bag; the playback starts once all are connected.
         cls.heartbeat = rospy.Subscriber('/heartbeat', String, lambda _: None)
         cls.trajectory = Collector('/robot_positions', Marker)
         cls.laser = NodeUnderTest('laserscan_to_points.py', 'tf1_points',

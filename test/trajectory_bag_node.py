@@ -92,9 +92,7 @@ class TestTrajectoryOnRecordedBag(unittest.TestCase):
                      'the nodes to publish robot_positions')
             for play, window in enumerate((duration, second_duration)):
                 played.clear()
-                # Not every topic of the bag has a subscriber here: no --wait-for-subscribers.
-                bags.play(bag_path, '--start=%f' % start, '--duration=%f' % window,
-                          wait_for_subscribers=False)
+                bags.play(bag_path, '--start=%f' % start, '--duration=%f' % window)
 
                 def caught_up(play=play):
                     for name, recorder in cls.recorders.items():
