@@ -98,8 +98,21 @@ def _unconnected(master, player, topics):
     _, subscribers, _ = master.getSystemState()
     _, _, bus = _node_api(master, player).getBusInfo(rospy.get_name())
     connected = {(link[4], link[1]) for link in bus if link[2] == 'o'}
-    return [(topic, node) for topic in topics for node in dict(subscribers).get(topic, [])
-            if node != player and (topic, node) not in connected]
+    missing = [(topic, node) for topic in topics for node in dict(subscribers).get(topic, [])
+               if node != player and (topic, node) not in connected]
+    # A node that was stopped without unregistering stays on the master's lists: it
+    # will never connect, and it hears nothing anyway.
+    alive = {node: _answers(master, node) for node in {node for _, node in missing}}
+    return [(topic, node) for topic, node in missing if alive[node]]
+
+
+def _answers(master, node):
+    """Return whether ``node``'s API answers (a node that is gone does not)."""
+    try:
+        _node_api(master, node).getPid(rospy.get_name())
+        return True
+    except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+        return False
 
 
 def resume_when_connected(child, topics, timeout=DEFAULT_TIMEOUT):
