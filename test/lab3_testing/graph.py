@@ -61,14 +61,9 @@ def clock_from_gone_publishers():
             pass
     connected = []
     for node in dict(subscribers).get('/clock', []):
-        try:
-            proxy = xmlrpc.client.ServerProxy(master.lookupNode(node),
-                                              transport=_TimeoutTransport())
-            _, _, bus = proxy.getBusInfo(rospy.get_name())
-        except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
-            continue  # a node that is gone (or does not answer) reads nothing more
-        if any(link[4] == '/clock' and link[2] == 'i' and _uri(link[1]) not in live
-               for link in bus):
+        bus = _ask(master, node, 'getBusInfo')  # None: a node that is gone reads no more
+        if bus and any(link[4] == '/clock' and link[2] == 'i' and _uri(link[1]) not in live
+                       for link in bus):
             connected.append(node)
     return connected
 
@@ -77,18 +72,28 @@ def _node_api(master, node):
     return xmlrpc.client.ServerProxy(master.lookupNode(node), transport=_TimeoutTransport())
 
 
+def _ask(master, node, method):
+    """Return what ``node``'s API ``method`` answers, or None if the node does not answer
+    (it is gone, or stopped without unregistering)."""
+    try:
+        _, _, value = getattr(_node_api(master, node), method)(rospy.get_name())
+        return value
+    except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
+        return None
+
+
 def _player_of(master, session_id):
     """Return the name of the rosbag play node running in session ``session_id``, or None."""
     publishers, _, _ = master.getSystemState()
     for node in dict(publishers).get('/clock', []):
         if not node.startswith('/play_'):
             continue
+        pid = _ask(master, node, 'getPid')
         try:
-            _, _, pid = _node_api(master, node).getPid(rospy.get_name())
-            if os.getsid(pid) == session_id:
+            if pid is not None and os.getsid(pid) == session_id:
                 return node
-        except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
-            continue
+        except OSError:
+            continue  # the process has ended
     return None
 
 
@@ -102,17 +107,9 @@ def _unconnected(master, player, topics):
                if node != player and (topic, node) not in connected]
     # A node that was stopped without unregistering stays on the master's lists: it
     # will never connect, and it hears nothing anyway.
-    alive = {node: _answers(master, node) for node in {node for _, node in missing}}
+    alive = {node: _ask(master, node, 'getPid') is not None
+             for node in {node for _, node in missing}}
     return [(topic, node) for topic, node in missing if alive[node]]
-
-
-def _answers(master, node):
-    """Return whether ``node``'s API answers (a node that is gone does not)."""
-    try:
-        _node_api(master, node).getPid(rospy.get_name())
-        return True
-    except (rosgraph.MasterError, OSError, xmlrpc.client.Error):
-        return False
 
 
 def resume_when_connected(child, topics, timeout=DEFAULT_TIMEOUT):
