@@ -207,8 +207,11 @@ class TestStageAgainstRecordings(unittest.TestCase):
         odoms, truths = run.topic('/odom'), run.topic('/base_pose_ground_truth')
         sim = StageSimulation(load_world(RUNS[name].world))
         compared = 0
+        # The two subscriptions connect one after the other (a busy machine: some steps
+        # apart); before both have, the robot is at rest.
+        first = max(min(odoms), min(truths))
         for step in range(1, last + 1):
-            if step < min(odoms):      # before this test's subscription connected: at rest
+            if step < first:
                 sim.step()
                 continue
             if step not in odoms or step not in truths:
