@@ -22,7 +22,7 @@ import sys
 import tempfile
 import time
 
-from lab3_0036465831.cli import whole_number
+from lab3_0036465831.arguments import whole_number
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.bag_map import choose_scan_topic

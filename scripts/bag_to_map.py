@@ -15,7 +15,8 @@ import argparse
 import os
 import sys
 
-from lab3_0036465831.cli import interrupted_status, positive_number, run_command, whole_number
+from lab3_0036465831.cli import interrupted_status, run_command
+from lab3_0036465831.arguments import positive_number, whole_number
 from lab3_0036465831.core.occupancy_grid import DEFAULT_CLEAR_RANGE
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import grid_files

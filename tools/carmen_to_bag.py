@@ -12,7 +12,8 @@ import argparse
 import sys
 
 from lab3_0036465831.standins import carmen
-from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.arguments import positive_number
 from lab3_0036465831.errors import Lab3Error
 
 

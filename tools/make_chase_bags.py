@@ -18,7 +18,8 @@ import rosbag
 from lab3_0036465831.ros_io import bagwrite
 from lab3_0036465831.ros_io.msgs import connection_header
 from lab3_0036465831.standins import chase_recording
-from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.arguments import positive_number
 from lab3_0036465831.errors import Lab3Error
 
 

@@ -13,7 +13,8 @@ import os
 import sys
 
 from lab3_0036465831.standins.fer import mission
-from lab3_0036465831.cli import run_command, whole_number
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.arguments import whole_number
 from lab3_0036465831.errors import Lab3Error
 
 DEFAULT_OUTPUT = os.path.join('data', 'fer-bc-ground-floor.bag')

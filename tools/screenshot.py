@@ -31,7 +31,8 @@ import time
 
 import numpy as np
 
-from lab3_0036465831.cli import positive_number, run_command
+from lab3_0036465831.cli import run_command
+from lab3_0036465831.arguments import positive_number
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import map_quality, package_info
 from lab3_0036465831.reporting.rviz_image import (FrameError, find_view, frame_stats,

@@ -1,96 +1,75 @@
 """Turtle chase statistics (Task 1): covered distance, session duration, distance to target.
 
-Plain Python and genpy message classes in, numbers out; no rospy, no bag I/O.
+genpy messages and plain numbers in, numbers out; no rospy, no bag I/O.
 """
 import math
-import struct
-from typing import Callable, List, Optional, Sequence, Tuple
-
-import genpy
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from lab3_0036465831.errors import Lab3Error
 
+#: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
+TURTLESIM_WORLD_SIZE = 499.0 / 45.0
 #: Fields that lead from a message to the one holding ``x`` and ``y``: PoseStamped.pose,
 #: Odometry.pose.pose, Pose.position, PointStamped.point.
 _POSE_FIELDS = ('pose', 'position', 'point')
-_NUMERIC_TYPES = {'float32': 'f', 'float64': 'd', 'int8': 'b', 'uint8': 'B', 'int16': 'h',
-                  'uint16': 'H', 'int32': 'i', 'uint32': 'I', 'int64': 'q', 'uint64': 'Q'}
-
-PositionReader = Callable[[bytes], Tuple[float, float]]
 
 
-def _position_path(msg_class: type) -> Optional[Tuple[List[str], str, bool]]:
-    """Find the fields leading to x and y: (path, x's primitive type, x and y lead the bytes)."""
+def _position_path(message) -> Optional[List[str]]:
+    """Find the fields leading from ``message`` to the one with ``x`` and ``y``."""
     path: List[str] = []
-    leading = True
-    sub_class = msg_class
     while True:
-        slots = list(sub_class.__slots__)
-        types = list(sub_class._slot_types)
+        slots = getattr(message, '__slots__', ())
         if 'x' in slots and 'y' in slots:
-            x_type = types[slots.index('x')]
-            if x_type not in _NUMERIC_TYPES or types[slots.index('y')] != x_type:
-                return None
-            return path, x_type, leading and slots[:2] == ['x', 'y']
+            return path
         field = next((name for name in _POSE_FIELDS if name in slots), None)
         if field is None:
             return None
-        leading = leading and slots[0] == field
-        sub_class = type(getattr(sub_class(), field))
-        if not issubclass(sub_class, genpy.Message):
-            return None
         path.append(field)
+        message = getattr(message, field)
 
 
-def position_reader(msg_class: type, topic: str) -> PositionReader:
-    """Return a function that takes a serialized message and returns its planar position.
+class PoseReader:
+    """Read the planar position (x, y) of the pose messages on one topic.
 
-    A message has a position when it has numeric fields ``x`` and ``y`` (turtlesim/Pose,
+    A message has a position when it has fields ``x`` and ``y`` (turtlesim/Pose,
     geometry_msgs/Point, Pose2D), or holds such a message under ``pose``, ``position`` or
     ``point`` (geometry_msgs/Pose, PoseStamped, PointStamped, nav_msgs/Odometry).
-
-    Args:
-        msg_class: the genpy class of the messages.
-        topic: their topic, for the error message.
-
-    Raises:
-        Lab3Error: the type has no position.
     """
-    found = _position_path(msg_class)
-    if found is None:
-        raise Lab3Error('topic %s carries %s, which has no x and y position (nor a pose '
-                        'with one)' % (topic, msg_class._type))
-    path, x_type, leading = found
-    if leading:
-        # x and y are the first bytes of the message: read them without deserializing.
-        unpack_xy = struct.Struct('<2' + _NUMERIC_TYPES[x_type]).unpack_from
 
-        def read_leading(data: bytes) -> Tuple[float, float]:
-            try:
-                x, y = unpack_xy(data)
-            except struct.error as err:
-                raise Lab3Error('a message on %s is too short to be a %s'
-                                % (topic, msg_class._type)) from err
-            return float(x), float(y)
-        return read_leading
+    def __init__(self, topic: str, one_type: bool = False) -> None:
+        """Read the messages of ``topic``; with ``one_type``, refuse a second message type."""
+        self._topic = topic
+        self._one_type = one_type
+        self._paths: Dict[str, List[str]] = {}
 
-    def read_deserialized(data: bytes) -> Tuple[float, float]:
-        try:
-            message = msg_class().deserialize(data)
-        except (genpy.DeserializationError, struct.error, ValueError) as err:
-            raise Lab3Error('cannot decode a %s message on %s: %s'
-                            % (msg_class._type, topic, err)) from err
+    def __call__(self, message) -> Tuple[float, float]:
+        """Return the message's (x, y).
+
+        Raises:
+            Lab3Error: the message type has no position, or is a second type on a topic
+                that may carry one type only.
+        """
+        path = self._paths.get(message._type)
+        if path is None:
+            path = self._new_type(message)
         for field in path:
             message = getattr(message, field)
         return float(message.x), float(message.y)
-    return read_deserialized
+
+    def _new_type(self, message) -> List[str]:
+        path = _position_path(message)
+        if path is None:
+            raise Lab3Error('topic %s carries %s, which has no x and y position (nor a pose '
+                            'with one)' % (self._topic, message._type))
+        if self._one_type and self._paths:
+            raise Lab3Error('%s carries several message types: %s' % (
+                self._topic, ', '.join(sorted(set(self._paths) | {message._type}))))
+        self._paths[message._type] = path
+        return path
 
 
 class ChaseTracker:
-    """Follow a chase message by message: the chaser's covered distance and its target.
-
-    Task 1 i): the distance starts from no position (None), never from (0, 0), so there is
-    no jump from the origin to the first pose.
+    """Follow a chase pose by pose: the chaser's covered distance and its target.
 
     A pose with a non-finite x or y (NaN or inf: a damaged recording) is no position: a
     chaser pose adds no step (the next step is measured from the last finite position) and
@@ -99,21 +78,23 @@ class ChaseTracker:
     """
 
     def __init__(self) -> None:
+        # Task 1 i): no chaser pose read yet; never (0, 0), which would add a step from
+        # the origin to the first pose.
+        self.previous_position: Optional[Tuple[float, float]] = None
+        self.target_position: Optional[Tuple[float, float]] = None
         self.distance_travelled = 0.0
         self.pose_count = 0
-        self._last_position: Optional[Tuple[float, float]] = None
-        self._target: Optional[Tuple[float, float]] = None
-        self._first_time_ns: Optional[int] = None
-        self._last_time_ns: Optional[int] = None
         self.unusable_chaser_poses = 0
         self.unusable_targets = 0
+        self._first_time_ns: Optional[int] = None
+        self._last_time_ns: Optional[int] = None
 
     def add_target(self, x: float, y: float) -> None:
         """Take the latest target position (one with a non-finite x or y is ignored)."""
         if not (math.isfinite(x) and math.isfinite(y)):
             self.unusable_targets += 1
             return
-        self._target = (x, y)
+        self.target_position = (x, y)
 
     def add_chaser(self, x: float, y: float, time_ns: int) -> Tuple[float, float]:
         """Take a chaser pose recorded at ``time_ns``.
@@ -128,13 +109,14 @@ class ChaseTracker:
         if not (math.isfinite(x) and math.isfinite(y)):
             self.unusable_chaser_poses += 1
             return self.distance_travelled, -1.0
-        if self._last_position is not None:
-            self.distance_travelled += math.hypot(x - self._last_position[0],
-                                                  y - self._last_position[1])
-        self._last_position = (x, y)
-        if self._target is None:
+        if self.previous_position is not None:
+            self.distance_travelled += math.hypot(x - self.previous_position[0],
+                                                  y - self.previous_position[1])
+        self.previous_position = (x, y)
+        if self.target_position is None:
             return self.distance_travelled, -1.0
-        return self.distance_travelled, math.hypot(self._target[0] - x, self._target[1] - y)
+        return self.distance_travelled, math.hypot(self.target_position[0] - x,
+                                                   self.target_position[1] - y)
 
     @property
     def duration(self) -> float:
@@ -151,33 +133,46 @@ class ChaseTracker:
             return None
         return self.distance_travelled / duration
 
+    def warnings(self) -> List[str]:
+        """Say what of the chase the statistics could not use, one line each."""
+        lines = []
+        counts = [_poses(count, role) for count, role in (
+            (self.unusable_chaser_poses, 'chaser'), (self.unusable_targets, 'target')) if count]
+        if counts:
+            total = self.unusable_chaser_poses + self.unusable_targets
+            lines.append('%s with a non-finite x or y (NaN or inf) %s left out of the '
+                         'statistics' % (' and '.join(counts), 'was' if total == 1 else 'were'))
+        if self.average_velocity is None:
+            lines.append('the chase session lasts 0 s (%s), so the average velocity is shown '
+                         'as 0.00' % _poses(self.pose_count, 'chaser'))
+        return lines
+
+
+def _poses(count: int, role: str) -> str:
+    """Return e.g. '2 chaser poses' or '1 target pose'."""
+    return '%d %s pose%s' % (count, role, '' if count == 1 else 's')
+
 
 def processed_bag_path(path: str) -> str:
-    """Name the output bag: ``<input without .bag>_processed.bag`` beside the input.
-
-    A recording that ``rosbag record`` did not get to close is ``NAME.bag.active``; its
-    processed bag is ``NAME_processed.bag`` too.
-    """
-    for suffix in ('.bag.active', '.bag'):
-        if path.endswith(suffix):
-            return path[:-len(suffix)] + '_processed.bag'
+    """Name the output bag: ``<input without .bag>_processed.bag`` beside the input."""
+    if path.endswith('.bag'):
+        return path[:-len('.bag')] + '_processed.bag'
     return path + '_processed.bag'
 
 
-def report_lines(bag_arg: str, target_topic: str, distance: float, duration: float,
-                 average_velocity: Optional[float], written: int,
+def report_lines(bag_arg: str, target_topic: str, tracker: ChaseTracker, written: int,
                  output_path: str) -> Sequence[str]:
     """Return the lines process_turtle_chase.py prints, in the assignment's exact format.
 
     An undefined average velocity (a zero-length session) is shown as 0.00.
     """
-    velocity = 0.0 if average_velocity is None else average_velocity
+    velocity = tracker.average_velocity or 0.0
     return (
         'Processing input bag: %s' % bag_arg,
         'Target pose topic: %s' % target_topic,
         'Chaser turtle statistics:',
-        'Covered distance: %.2f TurtleSim units' % distance,
+        'Covered distance: %.2f TurtleSim units' % tracker.distance_travelled,
         'Average velocity: %.2f TurtleSim units/s' % velocity,
-        'Chase session duration: %.2f s' % duration,
+        'Chase session duration: %.2f s' % tracker.duration,
         'Wrote %d messages to %s' % (written, output_path),
     )

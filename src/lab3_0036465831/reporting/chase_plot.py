@@ -21,10 +21,9 @@ from typing import List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-from lab3_0036465831.core.chase import ChaseTracker
+from lab3_0036465831.core.chase import TURTLESIM_WORLD_SIZE as WORLD_SIZE, ChaseTracker
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.output_file import atomic_output
-from lab3_0036465831.standins.chase_recording import WORLD_SIZE
 
 FORMATS = ('png', 'svg', 'pdf')
 MAX_POINTS = 5000

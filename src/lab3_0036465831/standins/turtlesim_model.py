@@ -13,10 +13,9 @@ import struct
 import genpy
 import genpy.dynamic
 
+from lab3_0036465831.core.chase import TURTLESIM_WORLD_SIZE as WORLD_SIZE
 from lab3_0036465831.geometry import wrap_angle
 
-#: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
-WORLD_SIZE = 499.0 / 45.0
 SPAWN_POSITION = (WORLD_SIZE / 2.0, WORLD_SIZE / 2.0)
 UPDATE_PERIOD = 0.016
 COMMAND_TIMEOUT = 1.0
