@@ -16,7 +16,7 @@ import sys
 
 import rosbag
 
-from lab3_0036465831.cli import run_command
+from lab3_0036465831.cli import interrupted_status, run_command
 from lab3_0036465831.core import chase
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.msg import ChaserStatus
@@ -101,9 +101,14 @@ def main(argv=None) -> int:
     except Lab3Error as err:
         print('process_turtle_chase.py: error: %s' % err, file=sys.stderr)
         return 1
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM/SIGHUP through run_command
+        print('process_turtle_chase.py: interrupted; no output bag written', file=sys.stderr)
+        return interrupted_status(err)
     for text in warnings + tracker.warnings():
         print('process_turtle_chase.py: warning: %s' % text, file=sys.stderr, flush=True)
-    for line in chase.report_lines(args.bag, args.target_topic, tracker, written, output_path):
+    for line in chase.report_lines(args.bag, args.target_topic, tracker.distance_travelled,
+                                   tracker.duration, tracker.average_velocity, written,
+                                   output_path):
         print(line)
     return 0
 

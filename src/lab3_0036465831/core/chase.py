@@ -160,19 +160,20 @@ def processed_bag_path(path: str) -> str:
     return path + '_processed.bag'
 
 
-def report_lines(bag_arg: str, target_topic: str, tracker: ChaseTracker, written: int,
+def report_lines(bag_arg: str, target_topic: str, distance: float, duration: float,
+                 average_velocity: Optional[float], written: int,
                  output_path: str) -> Sequence[str]:
     """Return the lines process_turtle_chase.py prints, in the assignment's exact format.
 
     An undefined average velocity (a zero-length session) is shown as 0.00.
     """
-    velocity = tracker.average_velocity or 0.0
+    velocity = 0.0 if average_velocity is None else average_velocity
     return (
         'Processing input bag: %s' % bag_arg,
         'Target pose topic: %s' % target_topic,
         'Chaser turtle statistics:',
-        'Covered distance: %.2f TurtleSim units' % tracker.distance_travelled,
+        'Covered distance: %.2f TurtleSim units' % distance,
         'Average velocity: %.2f TurtleSim units/s' % velocity,
-        'Chase session duration: %.2f s' % tracker.duration,
+        'Chase session duration: %.2f s' % duration,
         'Wrote %d messages to %s' % (written, output_path),
     )

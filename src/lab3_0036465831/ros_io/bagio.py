@@ -26,9 +26,10 @@ from lab3_0036465831.ros_io.frames import canonical_topic
 #: decompressors it calls.
 _READING_MODULES = ('rosbag', 'genpy', 'genmsg', 'roslz4', 'bz2')
 
-UNINDEXED = ('%s has no index (its recorder was stopped before it closed the bag, or the '
-             'file is cut short): bag_recover.py %s writes what it holds to an indexed bag '
-             '(rosbag reindex keeps only the chunks the recorder closed)')
+UNINDEXED = ('%s has no index that rosbag can read (its recorder was stopped before it closed '
+             'the bag, the file is cut short, or its index is damaged): bag_recover.py %s '
+             'writes the complete messages it holds to a new bag (rosbag reindex keeps only '
+             'the chunks the recorder closed)')
 
 
 @contextlib.contextmanager

@@ -80,6 +80,7 @@ def test_two_poses_at_one_record_time_have_no_velocity():
     ('dir/chase_mouse_2023-11-05-14-24-49.bag',
      'dir/chase_mouse_2023-11-05-14-24-49_processed.bag'),
     ('/abs/x.bag.bag', '/abs/x.bag_processed.bag'),
+    ('killed.bag.active', 'killed.bag.active_processed.bag'),
     ('recording', 'recording_processed.bag'),
     ('old.BAG', 'old.BAG_processed.bag'),
 ])
@@ -130,32 +131,36 @@ POSITION_CASES = [
 
 @pytest.mark.parametrize('msg_class, make', POSITION_CASES,
                          ids=[case[0]._type for case in POSITION_CASES])
-def test_position_reader_finds_x_and_y(msg_class, make):
-    reader = chase.position_reader(msg_class, '/target')
-    assert reader(serialize(make())) == (1.5, -2.25)
+def test_pose_reader_finds_x_and_y(msg_class, make):
+    read = chase.PoseReader('/target')
+    assert read(make()) == (1.5, -2.25)
+    # A message read back from its bytes, as rosbag gives it.
+    assert read(msg_class().deserialize(serialize(make()))) == (1.5, -2.25)
 
 
-def test_position_reader_keeps_float32_values_exactly():
+def test_pose_reader_keeps_float32_values_exactly():
     pose = chase_recording.pose_class()(x=5.544445, y=0.1)
-    data = serialize(pose)
-    decoded = chase_recording.pose_class()().deserialize(data)
-    reader = chase.position_reader(chase_recording.pose_class(), '/p')
-    assert reader(data) == (decoded.x, decoded.y)
+    decoded = chase_recording.pose_class()().deserialize(serialize(pose))
+    assert chase.PoseReader('/p')(decoded) == (decoded.x, decoded.y)
     assert decoded.x != 5.544445  # really a float32
 
 
 @pytest.mark.parametrize('msg_class', [String, Twist, LaserScan])
-def test_position_reader_rejects_types_without_a_position(msg_class):
+def test_pose_reader_rejects_types_without_a_position(msg_class):
     with pytest.raises(Lab3Error, match='/cmd carries %s, which has no x and y'
                        % msg_class._type):
-        chase.position_reader(msg_class, '/cmd')
+        chase.PoseReader('/cmd')(msg_class())
 
 
-@pytest.mark.parametrize('msg_class', [chase_recording.pose_class(), PoseStamped])
-def test_position_reader_reports_a_truncated_message(msg_class):
-    reader = chase.position_reader(msg_class, '/target')
-    with pytest.raises(Lab3Error, match='/target'):
-        reader(b'\x01\x02\x03')
+def test_a_topic_of_one_type_refuses_a_second_and_any_topic_takes_several():
+    chaser, target = chase.PoseReader('/turtle1/pose', one_type=True), chase.PoseReader('/t')
+    for read in (chaser, target):
+        assert read(Point(x=1.0, y=2.0)) == (1.0, 2.0)
+    assert target(Pose2D(x=3.0, y=4.0)) == (3.0, 4.0)
+    assert chaser(Point(x=5.0, y=6.0)) == (5.0, 6.0)
+    with pytest.raises(Lab3Error, match='/turtle1/pose carries several message types: '
+                       'geometry_msgs/Point, geometry_msgs/Pose2D'):
+        chaser(Pose2D(x=3.0, y=4.0))
 
 
 @pytest.mark.parametrize('bad', [(float('nan'), 1.0), (1.0, float('inf')), (-float('inf'), 0.0)])

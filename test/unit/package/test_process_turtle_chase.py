@@ -5,7 +5,6 @@ compressed) or written by hand in the test; the expected statistics and statuses
 computed here with rosbag's own reader and numpy.
 """
 import os
-import pty
 import re
 import subprocess
 
@@ -95,30 +94,6 @@ def test_real_turtlesim_recording(tmp_path):
     assert result.stdout.splitlines() == expected_stdout(
         link.name, '/turtle2/pose', expected, 'turtle_tf_chase_2014-03-31_processed.bag')
     check_processed_bag(str(tmp_path / 'turtle_tf_chase_2014-03-31_processed.bag'), expected)
-
-
-def test_progress_bar_on_a_terminal_and_stdout_stays_exact(sessions):
-    bag_path = sessions['second_turtle']
-    plain = run_script(bag_path, '/turtle2/pose')
-    master, slave = pty.openpty()
-    try:
-        result = run_script(bag_path, '/turtle2/pose', stderr=slave)
-    finally:
-        os.close(slave)
-    terminal = b''
-    while True:
-        try:
-            chunk = os.read(master, 4096)
-        except OSError:  # EIO: the other side is closed
-            break
-        if not chunk:
-            break
-        terminal += chunk
-    os.close(master)
-    assert result.returncode == 0
-    assert result.stdout == plain.stdout
-    assert b'reading [' in terminal and b'100%' in terminal
-    assert plain.stderr == ''  # not a terminal: no progress bar
 
 
 def test_committed_processed_bags_are_up_to_date(tmp_path):

@@ -1,6 +1,7 @@
 """process_turtle_chase.py on bad input: one clear line on stderr, no traceback, no partial
 or clobbered output; and small hand-made chases whose statistics are computed by hand.
 """
+import math
 import os
 import re
 import resource
@@ -104,7 +105,8 @@ def test_empty_file(tmp_path):
     bag_path = tmp_path / 'empty.bag'
     bag_path.write_bytes(b'')
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/t'), r'empty \(0 bytes\)')
+    assert_one_line_error(run_script(str(bag_path), '/t'),
+                          r'cannot read bag .*empty\.bag: empty file')
     assert_untouched(output, tmp_path)
 
 
@@ -112,7 +114,8 @@ def test_not_a_bag(tmp_path):
     bag_path = tmp_path / 'notes.bag'
     bag_path.write_text('these are my notes, not a recording\n' * 50)
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/t'), r'notes\.bag is not a bag file')
+    assert_one_line_error(run_script(str(bag_path), '/t'),
+                          r'cannot read bag .*notes\.bag: This does not appear to be a bag file')
     assert_untouched(output, tmp_path)
 
 
@@ -137,14 +140,11 @@ def test_unindexed_bag_left_by_a_killed_recorder(tmp_path):
     shutil.copyfile(recording, str(killed))
     bag.close()
     before = digest(str(killed))
-    result = run_script(str(killed), '/turtle2/pose')
-    assert result.returncode == 0, result.stderr
-    warnings = result.stderr.splitlines()
-    assert len(warnings) == 2, result.stderr  # the bag's, and the absent target topic's
-    assert re.match(r'process_turtle_chase.py: warning: .*killed\.bag has no index \(its '
-                    r'recorder was stopped before it closed the bag\): read 300 messages',
-                    warnings[0])
-    assert result.stdout.splitlines()[3] == 'Covered distance: 2.99 TurtleSim units'
+    output = prepared_output(str(killed))
+    assert_one_line_error(run_script(str(killed), '/turtle2/pose'),
+                          r'killed\.bag has no index that rosbag can read .*: bag_recover\.py '
+                          r'.*killed\.bag writes .* \(rosbag reindex keeps only')
+    assert_untouched(output, tmp_path)
     assert digest(str(killed)) == before  # read, never repaired in place
 
 
@@ -168,17 +168,38 @@ def test_target_of_a_type_without_a_position(tmp_path):
     assert_untouched(output, tmp_path)
 
 
-def test_target_type_with_a_broken_definition(tmp_path):
-    bag_path = str(tmp_path / 'broken.bag')
+def _write_target_with_definition(bag_path, md5sum, definition):
     with rosbag.Bag(bag_path, 'w') as bag:
         bag.write('/turtle1/pose', chaser_pose(1, 1), genpy.Time(100))
         bag.write('/target', chaser_pose(2, 2), genpy.Time(101), connection_header={
-            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': chase_recording.POSE_MD5SUM,
-            'message_definition': 'this is no message definition'})
+            'topic': '/target', 'type': 'turtlesim/Pose', 'md5sum': md5sum,
+            'message_definition': definition})
+        bag.write('/turtle1/pose', chaser_pose(1, 3), genpy.Time(102))
+
+
+def test_target_type_with_a_broken_definition(tmp_path):
+    bag_path = str(tmp_path / 'broken.bag')
+    _write_target_with_definition(bag_path, '0' * 32, 'this is no message definition')
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(bag_path, '/target'),
-                          'cannot decode the type turtlesim/Pose of topic /target')
+    result = run_script(bag_path, '/target')
+    assert result.returncode == 1 and result.stdout == '', result.stderr
+    # rosbag's own warning, then the command's one error line.
+    lines = result.stderr.splitlines()
+    assert 'invalid message definition' in lines[0] and len(lines) == 2, result.stderr
+    assert re.search('/target carries turtlesim/Pose, which has no x and y', lines[1])
     assert_untouched(output, tmp_path)
+
+
+def test_a_broken_definition_of_a_known_md5sum_is_read_by_that_md5sum(tmp_path):
+    """rosbag builds a type once per md5sum: the chaser's definition serves the target."""
+    bag_path = str(tmp_path / 'broken_known.bag')
+    _write_target_with_definition(bag_path, chase_recording.POSE_MD5SUM, 'no definition')
+    result = run_script(bag_path, '/target')
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines()[3] == 'Covered distance: 2.00 TurtleSim units'
+    with rosbag.Bag(bag_path[:-4] + '_processed.bag') as processed:
+        statuses = [m for _, m, _ in processed.read_messages(topics=['/chaser/status'])]
+    assert [s.distance_to_target for s in statuses] == [-1.0, pytest.approx(math.sqrt(2))]
 
 
 def test_damaged_bag_leaves_no_output(tmp_path, sessions):
@@ -195,8 +216,7 @@ def test_damaged_bag_leaves_no_output(tmp_path, sessions):
         bag_file.write(b'\xff' * 256)
     output = prepared_output(bag_path)
     assert_one_line_error(run_script(str(bag_path), '/turtle2/pose'),
-                          r'damaged\.bag is damaged: the bz2 chunk at byte \d+ '
-                          r'(does not decompress|decompresses to)')
+                          r'cannot read bag .*damaged\.bag: OSError: Invalid data stream')
     assert_untouched(output, tmp_path)
 
 

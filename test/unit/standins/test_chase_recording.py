@@ -187,13 +187,15 @@ def test_chaser_is_still_at_its_spawn_point_until_the_target_appears(kind):
 def test_chaser_closes_in_on_the_target(kind):
     recorded = records(kind, duration=30.0)
     tracker = chase.ChaseTracker()
-    target_reader = chase.position_reader(chase_recording.pose_class(), 'target')
+    read = chase.PoseReader('target')
+    pose_class = chase_recording.pose_class()
     distances = []
     for r in recorded:
         if r.topic == chase_recording.TARGET_TOPICS[kind]:
-            tracker.add_target(*target_reader(r.data))
+            tracker.add_target(*read(pose_class().deserialize(r.data)))
         elif r.topic == '/turtle1/pose':
-            distances.append(tracker.add_chaser(*target_reader(r.data), r.time_ns)[1])
+            distances.append(tracker.add_chaser(*read(pose_class().deserialize(r.data)),
+                                                r.time_ns)[1])
     following = distances[len(distances) // 2:]
     assert min(following) >= 0.0
     assert sum(following) / len(following) < 3.0
@@ -211,11 +213,11 @@ def test_mouse_target_may_be_any_position_type(target_type):
     reference = records('mouse', duration=5.0)
     targets = [r for r in recorded if r.topic == '/mouse/pose']
     assert targets and all(r.datatype == target_type for r in targets)
-    reader = chase.position_reader(targets[0].pytype, '/mouse/pose')
-    expected = chase.position_reader(chase_recording.pose_class(), '/mouse/pose')
-    positions = [value for r in targets for value in reader(r.data)]
+    read = chase.PoseReader('/mouse/pose')
+    pose_class = chase_recording.pose_class()
+    positions = [value for r in targets for value in read(r.pytype().deserialize(r.data))]
     float32_positions = [value for r in reference if r.topic == '/mouse/pose'
-                         for value in expected(r.data)]
+                         for value in read(pose_class().deserialize(r.data))]
     assert positions == pytest.approx(float32_positions, abs=2e-6)
 
 
