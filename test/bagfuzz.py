@@ -30,13 +30,19 @@ Each bag is also read whole, every topic deserialized, with ``bagio.open_bag`` a
 ``read_messages`` (what make_answers.py, the benches and bag_to_map.py do): that must end
 in all messages or a Lab3Error, never another exception.
 
+rosbag's own warnings on stderr (a definition that does not match its md5sum) are allowed
+beside the script's lines. No damaged bag may take the process over 1 GB of memory: the
+peak of the process (the runs in it) and of the script's own runs is printed and checked.
+
 Prints the counts; exits 1 if any run failed.
 """
 import argparse
 import collections
+import json
 import os
 import random
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -51,6 +57,7 @@ REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
 KINDS = ('bits', 'overwrite', 'truncate', 'zeros', 'length', 'duplicate')
 OUTCOMES = ('processed', 'refused', 'traceback', 'timeout', 'unclear', 'leftover')
 FAILURES = OUTCOMES[2:]
+MEMORY_LIMIT_MB = 1024
 _WROTE = re.compile(r'^Wrote (\d+) messages to (.*)$', re.M)
 
 
@@ -154,7 +161,7 @@ def classify(run: surgery.Run, bag_path: str) -> tuple:
         return 'traceback', run.traceback.strip().splitlines()[-1]
     if run.timed_out:
         return 'timeout', ''
-    lines = run.stderr.splitlines()
+    lines = surgery.command_lines(run.stderr)
     if run.status == 0:
         if any(': warning: ' not in line for line in lines):
             return 'unclear', run.stderr.strip()
@@ -219,7 +226,7 @@ def read_whole(bag_path: str, timeout: float) -> str:
 
     def read(argv):
         try:
-            with bagio.open_bag(argv[0], warn=lambda text: None) as bag:
+            with bagio.open_bag(argv[0]) as bag:
                 for _ in bag.read_messages():
                     pass
         except Lab3Error:
@@ -265,6 +272,17 @@ def fuzz(count: int, first_seed: int = 0, executable: int = 0, timeout: float = 
             shutil.rmtree(work, ignore_errors=True)
 
 
+def peak_memory_mb() -> tuple:
+    """(the peak resident memory of this process, of its largest child) in MB."""
+    return tuple(resource.getrusage(who).ru_maxrss // 1024
+                 for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+
+
+def over_memory_limit() -> bool:
+    """Whether this process or one of the script's runs went over MEMORY_LIMIT_MB."""
+    return max(peak_memory_mb()) > MEMORY_LIMIT_MB
+
+
 def summary(results: List[Result], timeout: float) -> List[str]:
     """The lines ``make fuzz`` prints."""
     counts: Dict[str, int] = collections.Counter(r.outcome for r in results)
@@ -288,6 +306,8 @@ def summary(results: List[Result], timeout: float) -> List[str]:
     readers = collections.Counter(result.reader for result in results)
     lines.append('  read whole with bagio.read_messages: %d read, %d refused, %d tracebacks'
                  % (readers['read'], readers['refused'], readers['traceback']))
+    lines.append('  peak memory: %d MB in this process, %d MB in a run of the script '
+                 '(limit %d MB)' % (peak_memory_mb() + (MEMORY_LIMIT_MB,)))
     slowest = max(results, key=lambda r: r.seconds)
     lines.append('  slowest run: %.2f s (seed %d, %s, %s)'
                  % (slowest.seconds, slowest.seed, slowest.base, slowest.kind))
@@ -307,12 +327,21 @@ def main(argv=None) -> int:
     parser.add_argument('--timeout', type=float, default=30.0, help='seconds per run')
     parser.add_argument('--keep', default=None,
                         help='work in this directory and keep it (failed runs stay anyway)')
+    parser.add_argument('--json', default=None, metavar='FILE',
+                        help='also write the results and the peak memory to FILE')
     args = parser.parse_args(argv)
     if args.keep:
         os.makedirs(args.keep, exist_ok=True)
     results = fuzz(args.count, args.first_seed, args.executable, args.timeout, args.keep)
     for line in summary(results, args.timeout):
         print(line)
+    if args.json:
+        with open(args.json, 'w') as f:
+            json.dump({'results': [result._asdict() for result in results],
+                       'peak_memory_mb': peak_memory_mb()}, f)
+    if over_memory_limit():
+        print('  FAILED: over the memory limit')
+        return 1
     return 1 if any(r.outcome in FAILURES for r in results) else 0
 
 

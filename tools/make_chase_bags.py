@@ -38,7 +38,6 @@ def write_chase_bag(path: str, kind: str, seed: int, duration: float,
             seconds, nanoseconds = divmod(record.time_ns, 1000000000)
             bag.write(record.topic, (record.datatype, record.data, record.md5sum, record.pytype),
                       genpy.Time(seconds, nanoseconds), raw=True, connection_header=header)
-            bagwrite.trim_write_index(bag)
             count += 1
     return count
 

@@ -232,6 +232,16 @@ def leave_last_chunk_open(buf: bytearray, bag_layout: Layout) -> bytearray:
 
 # Running process_turtle_chase.py in this process -------------------------------------------
 
+#: What rosbag itself prints on stderr while it reads (a definition that does not match its
+#: md5sum or does not parse): the library's own warnings, allowed beside a command's lines.
+ROSBAG_WARNINGS = ('WARNING: For type [', '  Try: "rosrun rosbag fix_msg_defs.py')
+
+
+def command_lines(stderr: str) -> List[str]:
+    """The lines of ``stderr`` that are not rosbag's own warnings."""
+    return [line for line in stderr.splitlines() if not line.startswith(ROSBAG_WARNINGS)]
+
+
 class Run(NamedTuple):
     """What one run of a command's main() did."""
 

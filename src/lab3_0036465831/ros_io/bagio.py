@@ -17,6 +17,7 @@ import contextlib
 import os
 from typing import Iterator, List
 
+import genpy
 import rosbag
 
 from lab3_0036465831.errors import Lab3Error
@@ -81,15 +82,18 @@ def _raised_reading(err: BaseException) -> bool:
 
 
 def _reason(err: BaseException) -> str:
-    """Say in a few words what rosbag found wrong (its exceptions may carry no text)."""
+    """Say in a few words what rosbag found wrong."""
     try:
-        text = str(err).strip().splitlines()[0]
-    except (TypeError, IndexError):
+        text = str(err).strip()
+    except TypeError:  # rosbag's exceptions may hold None, which str() refuses
         text = ''
-    if isinstance(err, rosbag.ROSBagException) and text:
-        return text
+    text = text.splitlines()[0] if text else ''
+    if isinstance(err, genpy.DeserializationError):
+        return 'a message does not deserialize: %s' % text
     if isinstance(err, MemoryError):
         return 'out of memory'
+    if isinstance(err, rosbag.ROSBagException) and text:
+        return text
     return '%s: %s' % (type(err).__name__, text) if text else type(err).__name__
 
 

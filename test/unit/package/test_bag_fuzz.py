@@ -2,20 +2,37 @@
 
 The runs are test/bagfuzz.py's first seeds, so every base bag (none, bz2, lz4, without an
 index, left open by a killed recorder, the real recording when present) meets every kind
-of damage; two more go through the script as a user runs it.
+of damage; two more go through the script as a user runs it. The sample runs in a fresh
+interpreter, as make fuzz does, so that its peak memory is its own.
 """
+import json
+import os
+import subprocess
 import sys
 
 # test/ is on the path (conftest.py): make fuzz's script, sampled here.
 import bagfuzz
+from lab3_testing.paths import REPO
 
 SAMPLE = 144  # four runs of each (base, kind) pair with six bases
 
 
 def test_a_sample_of_damaged_bags_ends_well(tmp_path):
-    results = bagfuzz.fuzz(SAMPLE, executable=2, timeout=30.0, work=str(tmp_path))
-    failures = [line for line in bagfuzz.summary(results, 30.0) if 'FAILED' in line]
-    assert failures == []
+    report = str(tmp_path / 'fuzz.json')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [os.path.join(REPO, 'scripts'), os.path.join(REPO, 'test'),
+         os.environ.get('PYTHONPATH', '')]))
+    done = subprocess.run([sys.executable, os.path.join(REPO, 'test', 'bagfuzz.py'),
+                           '--count', str(SAMPLE), '--executable', '2', '--timeout', '30',
+                           '--keep', str(tmp_path / 'work'), '--json', report],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          universal_newlines=True, env=env, timeout=1800)
+    assert done.returncode == 0, done.stdout
+    with open(report) as f:
+        found = json.load(f)
+    results = [bagfuzz.Result(**result) for result in found['results']]
+    assert len(results) == SAMPLE + 2
+    assert max(found['peak_memory_mb']) <= bagfuzz.MEMORY_LIMIT_MB, done.stdout
     outcomes = [result.outcome for result in results]
     # Both ends are reached: the sample is not all refusals, nor all harmless damage.
     assert outcomes.count('processed') >= 10 and outcomes.count('refused') >= 100
@@ -41,3 +58,9 @@ def test_the_fuzz_classifies_a_traceback_and_a_leftover(tmp_path):
     assert bagfuzz.classify(run, str(bag))[0] == 'traceback'
     run = bagfuzz.surgery.run_main(leaving, [str(bag), '/t'])
     assert bagfuzz.classify(run, str(bag))[0] == 'leftover'
+
+
+def test_the_memory_limit_is_checked(monkeypatch):
+    """A run that took the process over 1 GB fails the fuzz."""
+    monkeypatch.setattr(bagfuzz, 'peak_memory_mb', lambda: (bagfuzz.MEMORY_LIMIT_MB + 1, 0))
+    assert bagfuzz.over_memory_limit()

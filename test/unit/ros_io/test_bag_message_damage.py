@@ -1,8 +1,9 @@
 """Message data that does not deserialize with its connection's definition.
 
-process_turtle_chase.py's main() (the raw reader) and bagio's read_messages (the
-deserializing reader of the answers, the benches and bag_to_map.py) both name the message,
-its byte, its chunk and its connection, in one line.
+process_turtle_chase.py's main() and bagio's open_bag (the reader of the answers, the
+benches and bag_to_map.py) both end in one line saying that a message of the bag does not
+deserialize. genpy reads a message from its first bytes: bytes left over after it are not
+a message that fails, and such a bag is read.
 """
 import io
 import struct
@@ -21,6 +22,8 @@ from lab3_testing.bag_damages import assert_refused
 
 import process_turtle_chase
 
+DOES_NOT_DESERIALIZE = r'cannot read bag %s: a message does not deserialize: '
+
 
 def _write_with_payload(path, topic, pytype, payloads):
     """A bag with valid chaser poses and the given raw payloads on ``topic``."""
@@ -37,16 +40,10 @@ def _pose_bytes(x):
     return struct.pack('<5f', x, 2.0, 0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize('payload, pattern', [
-    (_pose_bytes(1.0)[:19], r'is 19 bytes, but a message of its type \(connection 1\) is 20'),
-    (_pose_bytes(1.0) + b'\0', r'is 21 bytes, but a message of its type \(connection 1\) is 20'),
-])
-def test_fixed_size_message_of_the_wrong_size(tmp_path, payload, pattern):
-    pose = chase_recording.pose_class()
-    path = _write_with_payload(str(tmp_path / 'chase.bag'), '/turtle2/pose', pose,
-                               [_pose_bytes(1.0), payload, _pose_bytes(2.0)])
-    assert_refused(surgery.run_main(process_turtle_chase.main, [path, '/turtle2/pose']), path,
-                   r'is damaged: the message at byte \d+ \(in the chunk at byte 4117\) ' + pattern)
+def _serialize(message):
+    buffer = io.BytesIO()
+    message.serialize(buffer)
+    return buffer.getvalue()
 
 
 def _pose_stamped_bytes(frame_id_length_delta=0, tail=b''):
@@ -58,32 +55,39 @@ def _pose_stamped_bytes(frame_id_length_delta=0, tail=b''):
     return bytes(buffer) + tail
 
 
-def _serialize(message):
-    buffer = io.BytesIO()
-    message.serialize(buffer)
-    return buffer.getvalue()
+def _run(tmp_path, topic, pytype, payloads):
+    path = _write_with_payload(str(tmp_path / 'chase.bag'), topic, pytype, payloads)
+    return path, surgery.run_main(process_turtle_chase.main, [path, topic])
 
 
-@pytest.mark.parametrize('payload, pattern', [
-    (_pose_stamped_bytes(1000), r'a length inside its 75 bytes runs past their end'),
-    (_pose_stamped_bytes(tail=b'xyz'), r'3 bytes are left over after one '
-                                       r'geometry_msgs/PoseStamped of 75 bytes'),
-    (_pose_stamped_bytes(-1), r'1 bytes are left over after one geometry_msgs/PoseStamped'),
-    (_pose_stamped_bytes()[:40], r'a length inside its 40 bytes runs past their end'),
-])
-def test_variable_size_message_that_does_not_fit(tmp_path, payload, pattern):
-    path = _write_with_payload(str(tmp_path / 'chase.bag'), '/target', PoseStamped,
-                               [_pose_stamped_bytes(), payload])
-    assert_refused(surgery.run_main(process_turtle_chase.main, [path, '/target']), path,
-                   r'the message at byte \d+ \(in the chunk at byte 4117\) \(connection 1\) '
-                   r'does not fit its type: ' + pattern)
+@pytest.mark.parametrize('topic, pytype, payload', [
+    ('/turtle2/pose', chase_recording.pose_class(), _pose_bytes(1.0)[:19]),
+    ('/target', PoseStamped, _pose_stamped_bytes(1000)),
+    ('/target', PoseStamped, _pose_stamped_bytes()[:40]),
+], ids=['a fixed-size message cut short', 'a length past the end', 'a message cut short'])
+def test_a_message_that_does_not_deserialize_is_one_line(tmp_path, topic, pytype, payload):
+    good = _pose_bytes(1.0) if topic == '/turtle2/pose' else _pose_stamped_bytes()
+    path, run = _run(tmp_path, topic, pytype, [good, payload, good])
+    assert_refused(run, path, DOES_NOT_DESERIALIZE)
 
 
-def test_a_message_checked_on_read_messages_too(tmp_path):
-    """The deserializing reader (answers, benches, bag_to_map) checks the same way."""
+def test_bytes_left_over_after_a_message_are_read_as_genpy_reads_them(tmp_path):
+    pose = chase_recording.pose_class()
+    path, run = _run(tmp_path, '/turtle2/pose', pose,
+                     [_pose_bytes(1.0), _pose_bytes(4.0) + b'\0', _pose_bytes(2.0)])
+    assert run.status == 0, run.stderr
+    with rosbag.Bag(path[:-4] + '_processed.bag') as processed:
+        statuses = [m for _, m, _ in processed.read_messages(topics=['/chaser/status'])]
+    # Pose i of the chaser, at (i, 1), comes before target i (written at the same time):
+    # no target yet, then (1, 2), then the 21-byte one read as (4, 2).
+    assert [s.distance_to_target for s in statuses] == pytest.approx(
+        [-1.0, 1.0, (2.0 ** 2 + 1.0) ** 0.5])
+
+
+def test_a_message_checked_on_open_bag_too(tmp_path):
+    """The reader of the answers, the benches and bag_to_map.py gives the same one line."""
     path = _write_with_payload(str(tmp_path / 'chase.bag'), '/target', PoseStamped,
                                [_pose_stamped_bytes(), _pose_stamped_bytes(1000)])
-    with bagio.open_bag(path) as bag:
-        with pytest.raises(Lab3Error, match=r'chase\.bag is damaged: the message at byte \d+ '
-                                            r'.* does not fit its type'):
+    with pytest.raises(Lab3Error, match=DOES_NOT_DESERIALIZE % r'.*chase\.bag'):
+        with bagio.open_bag(path) as bag:
             list(bag.read_messages(topics=['/target']))

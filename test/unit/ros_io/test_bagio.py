@@ -1,37 +1,46 @@
-"""bagio: one clear error for every unusable bag; atomic writes never leave partial files."""
+"""bagio: rosbag's errors on a bad bag become one Lab3Error; every other error passes.
+
+Asserted against rosbag itself: a good bag is the rosbag.Bag rosbag opens; a bad one is
+refused with the bag's name and rosbag's reason; errors of the block's own code, and those
+of a bag written in the block, are not blamed on the bag being read.
+"""
 import os
-import re
 import subprocess
 import sys
 
+import genpy
 import pytest
 import rosbag
+from geometry_msgs.msg import Point
 from std_msgs.msg import String
 
-from lab3_0036465831.ros_io.bagio import open_bag
-from lab3_0036465831.ros_io.bagwrite import atomic_bag_writer
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
+from lab3_testing import bagsurgery as surgery
 from lab3_testing.processes import without_read_override
 
 
-def _write_bag(path, count=3):
-    with rosbag.Bag(path, 'w') as bag:
+def _write_bag(path, count=3, topic='/chatter'):
+    with rosbag.Bag(path, 'w', chunk_threshold=1024) as bag:
         for i in range(count):
-            bag.write('/chatter', String(data='m%d' % i))
+            bag.write(topic, String(data='m%d' % i), genpy.Time(100 + i))
+    return path
 
 
-def test_open_bag_reads_a_good_bag(tmp_path):
-    path = str(tmp_path / 'good.bag')
-    _write_bag(path)
-    with open_bag(path) as bag:
-        assert bag.get_message_count() == 3
+def test_open_bag_is_rosbags_bag(tmp_path):
+    path = _write_bag(str(tmp_path / 'good.bag'))
+    with bagio.open_bag(path) as bag:
+        assert isinstance(bag, rosbag.Bag) and bag.mode == 'r'
+        assert [m.data for _, m, _ in bag.read_messages()] == ['m0', 'm1', 'm2']
+    assert bag._file is None or bag._file.closed  # closed with the block
 
 
 @pytest.mark.parametrize('content, match', [
-    (None, 'no such file'),
-    (b'', 'is empty'),
-    (b'this is not a bag at all\n' * 10, 'is not a bag file'),
-    (b'#ROSBAG V1.2\n' + b'\0' * 100, 'is a version 1.2 bag'),
+    (None, r'^no such file: .*bad\.bag$'),
+    (b'', r'^cannot read bag .*bad\.bag: empty file$'),
+    (b'this is not a bag at all\n' * 10,
+     r'^cannot read bag .*bad\.bag: This does not appear to be a bag file$'),
+    (b'#ROSBAG V3.0\n' + b'\0' * 100, r'^cannot read bag .*bad\.bag: unknown bag version 300$'),
 ])
 def test_open_bag_rejects_bad_files(tmp_path, content, match):
     path = str(tmp_path / 'bad.bag')
@@ -39,81 +48,88 @@ def test_open_bag_rejects_bad_files(tmp_path, content, match):
         with open(path, 'wb') as f:
             f.write(content)
     with pytest.raises(Lab3Error, match=match):
-        open_bag(path)
+        with bagio.open_bag(path):
+            pass
 
 
 def test_open_bag_rejects_a_directory(tmp_path):
-    with pytest.raises(Lab3Error, match='is a directory'):
-        open_bag(str(tmp_path))
+    with pytest.raises(Lab3Error, match='is a directory, not a bag file'):
+        with bagio.open_bag(str(tmp_path)):
+            pass
 
 
 def test_open_bag_rejects_an_unreadable_file(tmp_path):
-    path = str(tmp_path / 'locked.bag')
-    _write_bag(path)
+    path = _write_bag(str(tmp_path / 'locked.bag'))
     os.chmod(path, 0)
     # In a child without root's read override, so that the mode binds in CI (root) too.
     probe = ('import sys\nfrom lab3_0036465831.ros_io.bagio import open_bag\n'
-             'from lab3_0036465831.errors import Lab3Error\ntry:\n    open_bag(sys.argv[1])\n'
+             'from lab3_0036465831.errors import Lab3Error\ntry:\n'
+             '    with open_bag(sys.argv[1]):\n        pass\n'
              'except Lab3Error as err:\n    sys.exit(str(err))\n')
     result = subprocess.run(without_read_override([sys.executable, '-c', probe, path]),
                             stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
     assert result.returncode == 1
-    assert 'permission denied' in result.stderr
+    assert result.stderr.strip() == 'cannot read %s: permission denied' % path
 
 
-def test_open_bag_reads_an_unindexed_bag_with_one_warning(tmp_path):
-    path = str(tmp_path / 'killed.bag')
-    _write_bag(path, count=50)
-    # A recorder killed before closing leaves the index out and index_pos 0.
-    with rosbag.Bag(path) as bag:
-        index_pos = bag._index_data_pos
+def test_an_unindexed_bag_points_to_bag_recover(tmp_path):
+    path = _write_bag(str(tmp_path / 'killed.bag'), count=50)
     with open(path, 'rb') as f:
-        data = bytearray(f.read(index_pos))
-    at = data.index(b'index_pos=') + len(b'index_pos=')
-    data[at:at + 8] = bytes(8)
+        buf = bytearray(f.read())
+    unindexed = surgery.drop_index(buf, surgery.layout(path))
     with open(path, 'wb') as f:
-        f.write(data)
-    warnings = []
-    with open_bag(path, warnings.append) as bag:
-        assert [m.data for _, m, _ in bag.read_messages()] == ['m%d' % i for i in range(50)]
-    assert len(warnings) == 1
-    assert re.match(r'%s has no index \(its recorder was stopped before it closed the bag\): '
-                    r'read 50 messages in 1 chunk, [\d.]+ s of recording; every record in it '
-                    r'is complete$' % re.escape(path), warnings[0])
-
-
-def test_atomic_writer_renames_only_when_complete(tmp_path):
-    path = str(tmp_path / 'out.bag')
-    with atomic_bag_writer(path) as bag:
-        bag.write('/chatter', String(data='x'))
-        assert not os.path.exists(path)
-    with open_bag(path) as bag:
-        assert bag.get_message_count() == 1
-    assert os.listdir(str(tmp_path)) == ['out.bag']
-
-
-def test_atomic_writer_keeps_the_old_file_on_failure(tmp_path):
-    path = str(tmp_path / 'out.bag')
-    _write_bag(path, count=2)
-    before = open(path, 'rb').read()
-    with pytest.raises(RuntimeError):
-        with atomic_bag_writer(path) as bag:
-            bag.write('/chatter', String(data='x'))
-            raise RuntimeError('interrupted')
-    assert open(path, 'rb').read() == before
-    assert os.listdir(str(tmp_path)) == ['out.bag']
-
-
-def test_atomic_writer_needs_an_existing_directory(tmp_path):
-    with pytest.raises(Lab3Error, match='does not exist'):
-        with atomic_bag_writer(str(tmp_path / 'missing' / 'out.bag')):
+        f.write(unindexed)
+    with pytest.raises(rosbag.ROSBagUnindexedException):
+        rosbag.Bag(path)  # what rosbag makes of it
+    with pytest.raises(Lab3Error) as raised:
+        with bagio.open_bag(path):
             pass
+    assert str(raised.value) == bagio.UNINDEXED % (path, path)
+    assert 'bag_recover.py %s' % path in str(raised.value)
 
 
-def test_atomic_writer_reports_a_directory_in_the_way(tmp_path):
-    path = tmp_path / 'out.bag'
-    path.mkdir()
-    with pytest.raises(Lab3Error, match='cannot write'):
-        with atomic_bag_writer(str(path)) as bag:
-            bag.write('/chatter', String(data='x'))
-    assert sorted(os.listdir(str(tmp_path))) == ['out.bag']
+def test_a_message_that_does_not_deserialize_is_named_in_the_block(tmp_path):
+    path = str(tmp_path / 'short.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        bag.write('/point', (Point._type, b'\x00' * 5, Point._md5sum, Point), genpy.Time(1),
+                  raw=True)
+    with pytest.raises(Lab3Error, match=r'^cannot read bag .*short\.bag: a message does not '
+                                        r'deserialize: '):
+        with bagio.open_bag(path) as bag:
+            list(bag.read_messages())
+
+
+def test_errors_of_the_blocks_own_code_pass_unchanged(tmp_path):
+    path = _write_bag(str(tmp_path / 'good.bag'))
+    with pytest.raises(KeyError, match='mine'):
+        with bagio.open_bag(path) as bag:
+            for _ in bag.read_messages():
+                raise KeyError('mine')
+    with pytest.raises(Lab3Error, match='^my own$'):
+        with bagio.reading_errors(path):
+            raise Lab3Error('my own')
+
+
+def test_an_error_of_a_bag_written_in_the_block_is_not_the_read_bags(tmp_path):
+    """A full disk while writing the output is the output's error (atomic_output's)."""
+    path = _write_bag(str(tmp_path / 'good.bag'))
+    if not os.path.exists('/dev/full'):
+        pytest.skip('no /dev/full on this machine')
+    with pytest.raises(OSError) as raised:
+        with bagio.open_bag(path) as in_bag, rosbag.Bag('/dev/full', 'w') as out_bag:
+            for topic, message, t in in_bag.read_messages():
+                out_bag.write(topic, message, t)
+    assert not isinstance(raised.value, Lab3Error)
+
+
+def test_bag_spelling_finds_either_spelling_of_a_topic(tmp_path):
+    path = _write_bag(str(tmp_path / 'scan.bag'), topic='/scan_front')
+    with bagio.open_bag(path) as bag:
+        assert bagio.bag_spelling(bag, 'scan_front') == '/scan_front'
+        assert bagio.bag_spelling(bag, '/scan_front/') == '/scan_front'
+        assert bagio.bag_spelling(bag, '/scan') == '/scan'  # not in the bag: as given
+        assert bagio.topics_text(bag) == '/scan_front'
+    empty = str(tmp_path / 'empty.bag')
+    rosbag.Bag(empty, 'w').close()
+    with bagio.open_bag(empty) as bag:
+        assert bagio.topics_text(bag) == 'none'
