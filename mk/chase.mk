@@ -33,5 +33,5 @@ bags/$(CHASE_MOUSE)_processed.bag: $(DATA)/$(CHASE_MOUSE).bag $(CHASE_PROCESSOR)
 	mkdir -p bags && mv $(DATA)/$(CHASE_MOUSE)_processed.bag $@
 
 .PHONY: bench-chase
-bench-chase: setup ## time process_turtle_chase.py against a plain rosbag read+write; memory on a 10x bag
+bench-chase: setup ## process_turtle_chase.py against a process_bag_example.py-style copy on a 1 h chase: time and memory
 	$(RUN) python3 bench/bench_process_turtle_chase.py
