@@ -111,3 +111,20 @@ def test_committed_processed_bags_are_up_to_date(tmp_path):
         assert os.path.exists(committed), 'run make chase-bags'
         assert digest(committed) == digest(os.path.join(str(tmp_path), name)), \
             'bags/%s is stale: run make chase-bags' % name
+
+
+def test_the_readme_shows_the_loop_as_the_script_has_it():
+    """Task 1's snippet in the README is the script's own lines ('...' for lines left out)."""
+    with open(os.path.join(REPO, 'README.md')) as readme:
+        text = readme.read()
+    block = text[text.index('```python', text.index('process_bag_example.py grown')):]
+    shown = block[len('```python\n'):block.index('```', 3)].splitlines()
+    with open(os.path.join(REPO, 'scripts', 'process_turtle_chase.py')) as script:
+        lines = script.read().splitlines()
+    position = 0
+    for line in shown:
+        if line.strip() == '...':
+            continue
+        assert line in lines[position:], line
+        position = lines.index(line, position) + 1
+    assert any('read_messages' in line for line in shown)
