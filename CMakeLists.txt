@@ -12,6 +12,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/autopilot.py
+  scripts/bag_recover.py
   scripts/bag_tf_tree.py
   scripts/bag_to_map.py
   scripts/laserscan_to_points.py

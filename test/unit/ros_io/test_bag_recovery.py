@@ -1,0 +1,291 @@
+"""bag_recover.py: a recording left without an index becomes an ordinary bag.
+
+The unindexed bags are cut from complete ones (rosbag wrote them) the ways recorders leave
+them: rosbag's Python writer killed between chunks (no index), ``rosbag record`` killed
+with its last chunk open (its sizes 0), that cut in a record or followed by zeros, the open
+chunk compressed. The reference is what rosbag reads of the complete bag: each message
+whose record is complete in the cut file, with its topic, time, bytes and connection header.
+test/bag_killed_recorder.test kills a real ``rosbag record``.
+"""
+import os
+import struct
+import tracemalloc
+
+import pytest
+import rosbag
+
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bag_recovery
+
+from lab3_testing import bagsurgery as surgery
+from lab3_testing import unindexed_bags as unindexed
+
+import bag_recover
+
+
+def run(argv):
+    result = surgery.run_main(bag_recover.main, argv)
+    assert result.traceback is None, result.traceback
+    return result
+
+
+def recover(tmp_path, data: bytes, name='rec.bag.active'):
+    """Write ``data`` as ``name`` in a folder of its own, run bag_recover.py on it; return
+    (the one line it printed, what rosbag reads of its output)."""
+    folder = tmp_path / 'run'
+    folder.mkdir()
+    path = folder / name
+    path.write_bytes(data)
+    result = run([str(path)])
+    assert (result.status, result.stderr) == (0, ''), result.stderr
+    lines = result.stdout.splitlines()
+    assert len(lines) == 1, result.stdout
+    output = str(path)[:-len('.active')]
+    assert sorted(os.listdir(str(folder))) == sorted([name, os.path.basename(output)])
+    assert path.read_bytes() == data  # the input is left as it was
+    return lines[0], unindexed.rosbag_messages(output)
+
+
+def same_messages(recovered, original):
+    key = ('topic', 'data', 'time_ns', 'header')
+    as_keys = [[tuple(getattr(m, k) for k in key) for m in messages]
+               for messages in (recovered, original)]
+    assert as_keys[0] == as_keys[1]
+
+
+def says(line, messages):
+    """The line counts the messages and the seconds from the first to the last."""
+    seconds = (max(m.time_ns for m in messages) - min(m.time_ns for m in messages)) / 1e9
+    assert ': %d messages on %d topics, %.2f s of recording; left out ' % (
+        len(messages), len({m.topic for m in messages}), seconds) in line, line
+
+
+@pytest.mark.parametrize('compression', ['none', 'bz2', 'lz4'])
+def test_a_bag_whose_writer_was_killed_between_chunks_is_recovered_whole(tmp_path,
+                                                                         compression):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
+    original = unindexed.rosbag_messages(path)
+    line, recovered = recover(tmp_path, bytes(surgery.drop_index(buf, layout)))
+    same_messages(recovered, original)
+    says(line, original)
+    assert line.endswith('left out nothing (every record in it is complete)')
+    with rosbag.Bag(str(tmp_path / 'run' / 'rec.bag')) as bag:
+        assert bag.get_compression_info().compression == compression
+
+
+def test_the_chunk_a_killed_recorder_left_open_is_recovered(tmp_path):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    original = unindexed.rosbag_messages(path)
+    assert original[-1].end > layout.chunks[-1].data_pos  # messages in the open chunk
+    line, recovered = recover(tmp_path, bytes(surgery.leave_last_chunk_open(buf, layout)))
+    same_messages(recovered, original)
+    says(line, original)
+
+
+def test_a_record_cut_off_by_the_end_of_the_file_is_left_out(tmp_path):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    opened = surgery.leave_last_chunk_open(buf, layout)
+    last = surgery.message_records(buf, layout.chunks[-1])[-3]
+    cut = last.data_pos + 5  # in the middle of the third last message's data
+    line, recovered = recover(tmp_path, bytes(opened[:cut]))
+    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= cut]
+    same_messages(recovered, kept)
+    says(line, kept)
+    assert line.endswith('left out the last %d bytes, from byte %d, a record that the end of '
+                         'the file cuts off' % (cut - last.pos, last.pos))
+
+
+def test_a_closed_chunk_cut_off_is_left_out_from_its_start(tmp_path):
+    """A chunk whose header says it is complete but which the file does not hold."""
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), 'lz4')
+    chunk = layout.chunks[2]
+    cut = chunk.data_pos + 100
+    line, recovered = recover(tmp_path, bytes(surgery.drop_index(buf, layout)[:cut]))
+    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= chunk.pos]
+    same_messages(recovered, kept)
+    assert line.endswith('left out the last %d bytes, from byte %d, a record that the end of '
+                         'the file cuts off' % (cut - chunk.pos, chunk.pos))
+
+
+def test_zeros_where_the_file_system_wrote_no_data_end_the_recording(tmp_path):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    opened = surgery.leave_last_chunk_open(buf, layout)
+    last = surgery.message_records(buf, layout.chunks[-1])[-4]
+    zeroed = bytes(opened[:last.pos]) + bytes(len(opened) - last.pos)
+    line, recovered = recover(tmp_path, zeroed)
+    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= last.pos]
+    same_messages(recovered, kept)
+    assert line.endswith('left out the last %d bytes, from byte %d, which start with zeros '
+                         'where a record should be (data the file system never wrote)'
+                         % (len(zeroed) - last.pos, last.pos))
+
+
+@pytest.mark.parametrize('compression', ['bz2', 'lz4'])
+def test_a_compressed_open_chunk_gives_what_of_it_decompresses(tmp_path, compression):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), seconds=100.0)
+    original = unindexed.rosbag_messages(path)
+    data = unindexed.compressed_open_chunk(buf, layout, compression)
+    _, whole = recover(tmp_path, data)
+    same_messages(whole, original)  # the whole stream: every message
+    (tmp_path / 'run').rename(tmp_path / 'whole')
+    chunk = layout.chunks[2]
+    open_data = surgery.read_record(data, chunk.pos).data_pos  # where its stream starts
+    cut = chunk.pos + (len(data) - chunk.pos) * 4 // 5  # past lz4's first block of 1 MiB
+    line, recovered = recover(tmp_path, data[:cut])
+    in_closed = [m for m in original if m.end <= chunk.pos]
+    # what decompresses of the cut stream: more than the closed chunks, fewer than all
+    assert len(in_closed) < len(recovered) < len(original)
+    same_messages(recovered, original[:len(recovered)])
+    assert line.endswith(' left out what did not decompress of the %s chunk left open at byte '
+                         '%d (its %d bytes to the end of the file gave %d messages)'
+                         % (compression, chunk.pos, cut - open_data,
+                            len(recovered) - len(in_closed))), line
+
+
+def test_each_connection_keeps_its_own_header_as_the_recorder_wrote_it(tmp_path):
+    """Two latched broadcasters on /tf_static are two connections: both stay latched, each
+    with its callerid, so that rosbag play re-latches both."""
+    definition = 'uint8 data\n'
+    headers = [{'topic': '/tf_static', 'type': 'std_msgs/UInt8', 'callerid': caller,
+                'md5sum': '7c8164229e7d2c17eb95e9231617fdee', 'latching': '1',
+                'message_definition': definition} for caller in ('/static_a', '/static_b')]
+    headers.append(dict(headers[0], topic='/other', latching='0', callerid='/talker'))
+    records = [unindexed.connection(conn, header) for conn, header in enumerate(headers)]
+    sent = [(conn, 10**9 * (5 + number) + number, bytes([number])) for number, conn
+            in enumerate([0, 1, 2, 1, 0, 2])]
+    records += [unindexed.message(*one) for one in sent]
+    line, recovered = recover(tmp_path, unindexed.left_open(records))
+    assert [(m.time_ns, m.data) for m in recovered] == [(t, data) for _, t, data in sent]
+    assert [m.header for m in recovered] == [
+        {name: value.encode() for name, value in headers[conn].items()} for conn, _, _ in sent]
+    assert ': 6 messages on 2 topics, 5.00 s of recording; left out nothing' in line
+
+
+def test_memory_stays_flat_on_a_long_recording(tmp_path):
+    """Messages are written as they are read: a 40 MB recording needs a fraction of that."""
+    path = tmp_path / 'long.bag.active'
+    body = [unindexed.connection(0, {'topic': '/blob', 'type': 'std_msgs/String',
+                                     'md5sum': '992ce8a1687cec8c8bd883ec73ca41d1',
+                                     'message_definition': 'string data\n'})]
+    blob = struct.pack('<I', 4000) + b'x' * 4000
+    body += [unindexed.message(0, 10**9 + 10**7 * number, blob) for number in range(10000)]
+    path.write_bytes(unindexed.left_open(body))
+    tracemalloc.start()
+    try:
+        recovered = bag_recovery.recover(str(path), str(tmp_path / 'long.bag'))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert recovered.messages == 10000
+    assert peak < 8 * 1024 * 1024, peak
+
+
+def refusal(argv):
+    result = run(argv)
+    lines = result.stderr.splitlines()
+    assert (result.status, result.stdout, len(lines)) == (1, '', 1), result
+    assert lines[0].startswith('bag_recover.py: error: ')
+    return lines[0][len('bag_recover.py: error: '):]
+
+
+def lone(tmp_path, data: bytes, name='rec.bag.active') -> str:
+    folder = tmp_path / 'in'
+    folder.mkdir()
+    (folder / name).write_bytes(data)
+    return str(folder / name)
+
+
+def damaged_unindexed(tmp_path, change):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    cut = surgery.drop_index(buf, layout)
+    where = change(cut, layout)
+    return lone(tmp_path, bytes(cut)), where
+
+
+def _rename_time(buf, layout):
+    record = surgery.message_records(buf, layout.chunks[1])[2]
+    surgery.rename_field(buf, record, b'time', b'tame')
+    return 'the record at byte %d (in the chunk at byte %d) has no time field' % (
+        record.pos, layout.chunks[1].pos)
+
+
+def _unknown_connection(buf, layout):
+    record = surgery.message_records(buf, layout.chunks[0])[0]
+    surgery.put_u32(buf, record.field(b'conn').value_pos, 77)
+    return ('the record at byte %d (in the chunk at byte %d) is a message on connection 77, '
+            'which no connection record before it declares' % (record.pos, layout.chunks[0].pos))
+
+
+def _chunk_size(buf, layout):
+    chunk = layout.chunks[3]
+    surgery.put_u32(buf, chunk.field(b'size').value_pos, chunk.data_length + 1)
+    return 'the none chunk at byte %d is %d bytes long, but its size field says %d' % (
+        chunk.pos, chunk.data_length, chunk.data_length + 1)
+
+
+def _strange_op(buf, layout):
+    index = surgery.read_record(buf, layout.chunks[0].end)  # the chunk's first index record
+    buf[index.field(b'op').value_pos] = 9
+    return 'the record at byte %d is of op 9, not a record that follows the file header' % (
+        index.pos)
+
+
+@pytest.mark.parametrize('change', [_rename_time, _unknown_connection, _chunk_size,
+                                    _strange_op])
+def test_a_damaged_complete_record_is_refused_saying_what_and_where(tmp_path, change):
+    path, where = damaged_unindexed(tmp_path, change)
+    assert refusal([path]) == '%s is damaged: %s' % (path, where)
+    assert os.listdir(os.path.dirname(path)) == ['rec.bag.active']
+
+
+def test_a_bag_with_an_index_is_refused(tmp_path):
+    path, _, _ = unindexed.complete(str(tmp_path / 'complete.bag'))
+    assert refusal([path, '-o', str(tmp_path / 'x.bag')]) == (
+        '%s has an index (from byte %d): rosbag reads it as it is'
+        % (path, surgery.layout(path).index_pos))
+    assert not (tmp_path / 'x.bag').exists()
+
+
+@pytest.mark.parametrize('data, text', [
+    (b'', 'is empty (0 bytes), not a bag file'),
+    (b'hello\n', 'is not a bag file: it does not start with the line "#ROSBAG V2.0"'),
+    (b'#ROSBAG V1.2\n' + bytes(100), 'is not a bag file: it does not start with the line '
+                                     '"#ROSBAG V2.0"'),
+    (unindexed.file_header(), 'holds no complete message: nothing to recover'),
+    (unindexed.file_header()[:50], 'ends at byte 50, inside its file header')])
+def test_what_is_not_a_recording_is_refused(tmp_path, data, text):
+    path = lone(tmp_path, data)
+    assert refusal([path]) == '%s %s' % (path, text)
+    assert os.listdir(os.path.dirname(path)) == ['rec.bag.active']
+
+
+def test_missing_files_and_folders_are_refused(tmp_path):
+    assert refusal([str(tmp_path / 'none.bag.active')]).startswith(
+        'cannot read %s: No such file' % (tmp_path / 'none.bag.active'))
+    assert refusal([str(tmp_path)]) == '%s is a directory, not a bag file' % tmp_path
+
+
+def test_the_input_is_never_replaced_nor_an_existing_bag_by_default(tmp_path):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    data = bytes(surgery.drop_index(buf, layout))
+    plain = lone(tmp_path, data, 'rec.bag')
+    assert refusal([plain]) == ('%s does not end in .active, so the recovered bag would '
+                                'replace it: name the output with -o OUT.bag' % plain)
+    assert refusal([plain, '-o', plain]).startswith('the output %s is the input' % plain)
+    active = plain + '.active'
+    with open(active, 'wb') as f:
+        f.write(data)
+    assert refusal([active]) == ('%s exists already; name another output with -o OUT.bag '
+                                 '(or move it away)' % plain)
+    with open(plain, 'rb') as f:
+        assert f.read() == data
+    assert sorted(os.listdir(os.path.dirname(plain))) == ['rec.bag', 'rec.bag.active']
+    out = str(tmp_path / 'in' / 'out.bag')
+    assert run([plain, '-o', out]).status == 0
+    assert len(unindexed.rosbag_messages(out)) == len(unindexed.rosbag_messages(path))
+
+
+def test_the_library_refuses_what_the_command_does(tmp_path):
+    with pytest.raises(Lab3Error, match='is empty'):
+        bag_recovery.recover(lone(tmp_path, b''), str(tmp_path / 'out.bag'))
+    assert not (tmp_path / 'out.bag').exists()
