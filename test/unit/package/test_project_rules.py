@@ -84,3 +84,36 @@ def test_no_python_file_is_over_450_lines():
                   for name, text in _python_files('src', 'scripts', 'tools', 'test', 'bench')
                   if text.count('\n') > MOST_LINES]
     assert long_files == [], 'split them along their seams:\n' + '\n'.join(long_files)
+
+
+def _imported_names(text: str, name: str):
+    """The dotted names each import statement of a Python file's text brings in."""
+    for node in ast.walk(ast.parse(text, name)):
+        if isinstance(node, ast.Import):
+            yield node.lineno, [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            module = node.module or ''
+            yield node.lineno, [module] + ['%s.%s' % (module, alias.name)
+                                           for alias in node.names]
+
+
+RECOVERY = 'lab3_0036465831.ros_io.bag_recovery'
+
+
+def test_only_bag_recover_reads_the_record_format():
+    """The package reads bags with rosbag; its own walk of the record format, for a
+    recording left without an index, is one module behind one command."""
+    importers = ['%s:%d' % (name, line)
+                 for name, text in _python_files('src', 'scripts', 'tools', 'bench')
+                 if name not in ('scripts/bag_recover.py',
+                                 'src/lab3_0036465831/ros_io/bag_recovery.py')
+                 for line, names in _imported_names(text, name) if RECOVERY in names]
+    assert importers == [], 'only scripts/bag_recover.py uses bag_recovery'
+    with open(os.path.join(TOP, 'src', *RECOVERY.split('.')) + '.py') as stream:
+        own = {imported for _, names in _imported_names(stream.read(), 'bag_recovery')
+               for imported in names if imported.startswith('lab3_0036465831.')}
+    assert own <= {'lab3_0036465831.errors', 'lab3_0036465831.errors.Lab3Error',
+                   'lab3_0036465831.ros_io.bagwrite',
+                   'lab3_0036465831.ros_io.bagwrite.atomic_bag_writer',
+                   'lab3_0036465831.ros_io.bagwrite.trim_write_index'}, \
+        'bag_recovery reads the format on its own: %s' % sorted(own)
