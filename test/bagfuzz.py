@@ -30,6 +30,9 @@ Each bag is also read whole, every topic deserialized, with ``bagio.open_bag`` a
 ``read_messages`` (what make_answers.py, the benches and bag_to_map.py do): that must end
 in all messages or a Lab3Error, never another exception.
 
+Then --recover-count damaged bags of the two bases without an index go through
+bag_recover.py (test/lab3_testing/recovery_fuzz.py says how its runs end).
+
 Prints the counts; exits 1 if any run failed.
 """
 import argparse
@@ -45,6 +48,7 @@ import time
 from typing import Dict, List, NamedTuple, Optional
 
 from lab3_testing import bagsurgery as surgery
+from lab3_testing import recovery_fuzz
 from lab3_testing.paths import REAL_DATA
 
 REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
@@ -305,6 +309,8 @@ def main(argv=None) -> int:
     parser.add_argument('--executable', type=int, default=5,
                         help='further runs through the script itself')
     parser.add_argument('--timeout', type=float, default=30.0, help='seconds per run')
+    parser.add_argument('--recover-count', type=int, default=1000,
+                        help='runs of bag_recover.py on damaged bags without an index')
     parser.add_argument('--keep', default=None,
                         help='work in this directory and keep it (failed runs stay anyway)')
     args = parser.parse_args(argv)
@@ -313,7 +319,12 @@ def main(argv=None) -> int:
     results = fuzz(args.count, args.first_seed, args.executable, args.timeout, args.keep)
     for line in summary(results, args.timeout):
         print(line)
-    return 1 if any(r.outcome in FAILURES for r in results) else 0
+    recovered = recovery_fuzz.fuzz(make_bases, damage, KINDS, args.recover_count,
+                                   args.first_seed, args.timeout, args.keep)
+    for line in recovery_fuzz.summary(recovered, args.timeout, KINDS):
+        print(line)
+    return 1 if any(r.outcome in FAILURES for r in results) or any(
+        r.outcome in recovery_fuzz.FAILURES for r in recovered) else 0
 
 
 if __name__ == '__main__':

@@ -4,6 +4,7 @@ The runs are test/bagfuzz.py's first seeds, so every base bag (none, bz2, lz4, w
 index, left open by a killed recorder, the real recording when present) meets every kind
 of damage; two more go through the script as a user runs it.
 """
+import os
 import sys
 
 # test/ is on the path (conftest.py): make fuzz's script, sampled here.
@@ -41,3 +42,52 @@ def test_the_fuzz_classifies_a_traceback_and_a_leftover(tmp_path):
     assert bagfuzz.classify(run, str(bag))[0] == 'traceback'
     run = bagfuzz.surgery.run_main(leaving, [str(bag), '/t'])
     assert bagfuzz.classify(run, str(bag))[0] == 'leftover'
+
+
+RECOVER_SAMPLE = 48  # four runs of each (base, kind) pair with the two bases without an index
+
+
+def test_a_sample_of_damaged_recordings_through_bag_recover_ends_well(tmp_path):
+    results = bagfuzz.recovery_fuzz.fuzz(bagfuzz.make_bases, bagfuzz.damage, bagfuzz.KINDS,
+                                         RECOVER_SAMPLE, timeout=30.0, work=str(tmp_path))
+    lines = bagfuzz.recovery_fuzz.summary(results, 30.0, bagfuzz.KINDS)
+    assert [line for line in lines if 'FAILED' in line] == []
+    outcomes = [result.outcome for result in results]
+    assert outcomes.count('recovered') >= 5 and outcomes.count('refused') >= 20
+    assert len({(r.base, r.kind) for r in results}) == 2 * len(bagfuzz.KINDS)
+
+
+def test_the_recovery_fuzz_classifies_a_half_written_output_and_a_leftover(tmp_path):
+    """The driver must be able to fail: an output rosbag cannot read, a temporary file left
+    behind, a line that counts other messages than the bag holds."""
+    fuzz = bagfuzz.recovery_fuzz
+    bag = tmp_path / fuzz.NAME
+    bag.write_bytes(b'#ROSBAG V2.0\n')
+    out = tmp_path / 'rec.bag'
+
+    def half_written(argv):
+        out.write_bytes(b'#ROSBAG V2.0\n')
+        print('bag_recover.py: wrote %s: 3 messages on 1 topic, 1.00 s of recording; left out '
+              'nothing' % out)
+        return 0
+
+    def leaving(argv):
+        (tmp_path / '.rec.tmp.bag').write_bytes(b'half')
+        print('bag_recover.py: error: %s is damaged' % argv[0], file=sys.stderr)
+        return 1
+
+    def raising(argv):
+        raise KeyError(b'conn')
+
+    for main, outcome in ((half_written, 'leftover'), (leaving, 'leftover'),
+                          (raising, 'traceback')):
+        run = bagfuzz.surgery.run_main(main, [str(bag)])
+        assert fuzz.classify(run, str(bag), b'#ROSBAG V2.0\n')[0] == outcome
+        for name in os.listdir(str(tmp_path)):
+            if name != fuzz.NAME:
+                os.remove(str(tmp_path / name))
+    bagfuzz.surgery.write_chase_bag(str(out))
+    run = bagfuzz.surgery.run_main(
+        lambda argv: print('bag_recover.py: wrote %s: 3 messages on 1 topic, 1.00 s of '
+                           'recording; left out nothing' % out), [str(bag)])
+    assert fuzz.classify(run._replace(status=0), str(bag), b'#ROSBAG V2.0\n')[0] == 'leftover'
