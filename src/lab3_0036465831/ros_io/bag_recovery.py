@@ -97,7 +97,7 @@ def _field(fields: dict, name: bytes, layout: str, path: str, what: str):
         except UnicodeDecodeError:
             raise damaged(path, '%s has a %s field that is not UTF-8 text'
                           % (what, name.decode())) from None
-    if layout and len(value) != struct.calcsize(layout):
+    if len(value) != struct.calcsize(layout):
         raise damaged(path, '%s has a %s field of %d bytes, not %d'
                       % (what, name.decode(), len(value), struct.calcsize(layout)))
     values = struct.unpack(layout, value)

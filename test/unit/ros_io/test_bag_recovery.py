@@ -230,12 +230,61 @@ def _strange_op(buf, layout):
         index.pos)
 
 
+def _nanoseconds(buf, layout):
+    record = surgery.message_records(buf, layout.chunks[2])[1]
+    surgery.put_u32(buf, record.field(b'time').value_pos + 4, 10**9)
+    return ('the record at byte %d (in the chunk at byte %d) has a time of 1000000000 '
+            'nanoseconds (at most 999999999)' % (record.pos, layout.chunks[2].pos))
+
+
+def _chunk_cut_short(buf, layout):
+    """A closed chunk whose sizes say it ends 5 bytes before its last record does."""
+    chunk = layout.chunks[1]
+    surgery.put_u32(buf, chunk.field(b'size').value_pos, chunk.data_length - 5)
+    surgery.put_u32(buf, chunk.data_pos - 4, chunk.data_length - 5)
+    return 'the record at byte %d (in the chunk at byte %d) runs past the end of its chunk' % (
+        surgery.chunk_records(buf, chunk)[-1].pos, chunk.pos)
+
+
 @pytest.mark.parametrize('change', [_rename_time, _unknown_connection, _chunk_size,
-                                    _strange_op])
+                                    _strange_op, _nanoseconds, _chunk_cut_short])
 def test_a_damaged_complete_record_is_refused_saying_what_and_where(tmp_path, change):
     path, where = damaged_unindexed(tmp_path, change)
     assert refusal([path]) == '%s is damaged: %s' % (path, where)
     assert os.listdir(os.path.dirname(path)) == ['rec.bag.active']
+
+
+POSE = {'topic': '/p', 'type': 'std_msgs/UInt8', 'md5sum': '7c8164229e7d2c17eb95e9231617fdee',
+        'message_definition': 'uint8 data\n'}
+
+
+@pytest.mark.parametrize('second, text', [
+    (dict(POSE, topic=''), 'has an empty topic'),
+    (dict(POSE, callerid='/other'), 'declares connection 0 again, unlike {first}')])
+def test_a_connection_that_rosbag_could_not_write_is_refused(tmp_path, second, text):
+    records = [unindexed.connection(0, POSE), unindexed.message(0, 10**9, b'\x01'),
+               unindexed.connection(0, second), unindexed.message(0, 2 * 10**9, b'\x02')]
+    data = unindexed.left_open(records)
+    chunk = surgery.read_record(data, len(unindexed.file_header()))
+    first, _, again, _ = surgery.complete_records(data, chunk.data_pos)
+    at = 'the record at byte %d (in the chunk at byte {0})'.format(chunk.pos)
+    path = lone(tmp_path, data)
+    assert refusal([path]) == '%s is damaged: %s %s' % (path, at % again.pos,
+                                                        text.format(first=at % first.pos))
+
+
+@pytest.mark.parametrize('compression', ['bz2', 'lz4'])
+def test_a_compressed_chunk_of_another_size_than_its_header_says_is_refused(tmp_path,
+                                                                            compression):
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
+    cut = surgery.drop_index(buf, layout)
+    chunk = layout.chunks[1]
+    size = struct.unpack('<I', chunk.field(b'size').value)[0]
+    surgery.put_u32(cut, chunk.field(b'size').value_pos, size - 1)
+    path = lone(tmp_path, bytes(cut))
+    assert refusal([path]) == ('%s is damaged: the %s chunk at byte %d does not decompress to '
+                               'the %d bytes its header says' % (path, compression, chunk.pos,
+                                                                 size - 1))
 
 
 def test_a_bag_with_an_index_is_refused(tmp_path):
