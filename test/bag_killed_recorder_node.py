@@ -129,9 +129,10 @@ class KilledRecorderTest(unittest.TestCase):
             os.killpg(process.pid, signal.SIGKILL)
             process.wait(timeout=30)
         plain = self._check_recovery(recorders['plain'][1], closed_chunks=True)
-        self._check_recovery(recorders['lz4'][1], closed_chunks=True)
+        lz4 = self._check_recovery(recorders['lz4'][1], closed_chunks=True)
         short = self._check_recovery(recorders['short'][1], closed_chunks=False)
         self.assertEqual(self._reindexed(recorders['plain'][1]), len(plain[0]))
+        self.assertEqual(self._reindexed(recorders['lz4'][1]), len(lz4[0]))
         self.assertEqual(self._reindexed(recorders['short'][1]), 0)  # all of it was open
         self.assertEqual(short[0], [])
         self._check_replay_relatches(recorders['plain'][1][:-len('.active')])
