@@ -11,9 +11,9 @@ SIGKILL, leaving NAME.bag.active without an index.
 bag_recover.py, run as a user runs it, must write NAME.bag holding exactly the complete
 message records of the file as this test's own walk of them counts them
 (test/lab3_testing/bagsurgery.py, not the package's reader), the poses in the order of
-their numbers, each connection with its recorded header; ``rosbag play`` of it re-latches both static
-transforms. ``rosbag reindex``, on a copy, keeps the closed chunks only: nothing of the
-short recording. The test prints what each kept.
+their numbers, each connection with its recorded header; ``rosbag play`` of it re-latches
+both static transforms. ``rosbag reindex``, on a copy, keeps the closed chunks only:
+nothing of the short recording. The test prints what each kept.
 """
 import os
 import re

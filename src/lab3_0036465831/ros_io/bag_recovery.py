@@ -146,10 +146,7 @@ def check_recoverable(path: str) -> int:
     if index_pos != 0:
         raise Lab3Error('%s has an index (from byte %d): rosbag reads it as it is'
                         % (path, index_pos))
-    (data_length,) = _U32.unpack_from(head, start + 4 + length)
-    if start + 8 + length + data_length > size:
-        raise Lab3Error('%s ends at byte %d, inside its file header' % (path, size))
-    return start + 8 + length + data_length
+    return start + 8 + length + _U32.unpack_from(head, start + 4 + length)[0]
 
 
 class _Records:
@@ -276,7 +273,7 @@ class Walk:
         None where the file ends in a record cut off or in zeros (``left_out`` says so)."""
         self._f.seek(pos)
         head = self._f.read(8)
-        if len(head) == 8 and head == bytes(8):
+        if head == bytes(8):
             return self._tail(pos, 'zeros')
         header_length = _U32.unpack_from(head)[0] if len(head) == 8 else self._size
         if pos + 8 + header_length > self._size:
