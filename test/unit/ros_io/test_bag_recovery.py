@@ -8,7 +8,9 @@ whose record is complete in the cut file, with its topic, time, bytes and connec
 test/bag_killed_recorder.test kills a real ``rosbag record``.
 """
 import os
+import signal
 import struct
+import subprocess
 import tracemalloc
 
 import pytest
@@ -19,6 +21,8 @@ from lab3_0036465831.ros_io import bag_recovery
 
 from lab3_testing import bagsurgery as surgery
 from lab3_testing import unindexed_bags as unindexed
+from lab3_testing.paths import SCRIPTS
+from lab3_testing.waiting import wait_for
 
 import bag_recover
 
@@ -338,3 +342,25 @@ def test_the_library_refuses_what_the_command_does(tmp_path):
     with pytest.raises(Lab3Error, match='is empty'):
         bag_recovery.recover(lone(tmp_path, b''), str(tmp_path / 'out.bag'))
     assert not (tmp_path / 'out.bag').exists()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
+def test_a_recovery_stopped_mid_write_leaves_nothing(tmp_path, signum):
+    """kill or Ctrl-C while the recovered bag is written: one line, no file behind."""
+    body = [unindexed.connection(0, POSE)]
+    body += [unindexed.message(0, 10**9 + 10**6 * number, b'\x07') for number in range(200000)]
+    path = lone(tmp_path, unindexed.left_open(body))
+    folder = os.path.dirname(path)
+    process = subprocess.Popen([os.path.join(SCRIPTS, 'bag_recover.py'), path],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               universal_newlines=True)
+    try:
+        wait_for(lambda: len(os.listdir(folder)) > 1, 'the temporary output', 60.0, 0.005)
+        process.send_signal(signum)
+        stdout, stderr = process.communicate(timeout=60)
+    finally:
+        process.kill()
+        process.wait()
+    assert (process.returncode, stdout, stderr) == (
+        128 + signum, '', 'bag_recover.py: interrupted; nothing written\n')
+    assert os.listdir(folder) == ['rec.bag.active']
