@@ -34,6 +34,9 @@ rosbag's own warnings on stderr (a definition that does not match its md5sum) ar
 beside the script's lines. No damaged bag may take the process over 1 GB of memory: the
 peak of the process (the runs in it) and of the script's own runs is printed and checked.
 
+Then --recover-count damaged bags of the two bases without an index go through
+bag_recover.py (test/lab3_testing/recovery_fuzz.py says how its runs end).
+
 Prints the counts; exits 1 if any run failed.
 """
 import argparse
@@ -51,6 +54,7 @@ import time
 from typing import Dict, List, NamedTuple, Optional
 
 from lab3_testing import bagsurgery as surgery
+from lab3_testing import recovery_fuzz
 from lab3_testing.paths import REAL_DATA
 
 REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
@@ -325,6 +329,8 @@ def main(argv=None) -> int:
     parser.add_argument('--executable', type=int, default=5,
                         help='further runs through the script itself')
     parser.add_argument('--timeout', type=float, default=30.0, help='seconds per run')
+    parser.add_argument('--recover-count', type=int, default=1000,
+                        help='runs of bag_recover.py on damaged bags without an index')
     parser.add_argument('--keep', default=None,
                         help='work in this directory and keep it (failed runs stay anyway)')
     parser.add_argument('--json', default=None, metavar='FILE',
@@ -335,14 +341,20 @@ def main(argv=None) -> int:
     results = fuzz(args.count, args.first_seed, args.executable, args.timeout, args.keep)
     for line in summary(results, args.timeout):
         print(line)
+    recovered = recovery_fuzz.fuzz(make_bases, damage, KINDS, args.recover_count,
+                                   args.first_seed, args.timeout, args.keep)
+    for line in recovery_fuzz.summary(recovered, args.timeout, KINDS):
+        print(line)
     if args.json:
         with open(args.json, 'w') as f:
             json.dump({'results': [result._asdict() for result in results],
+                       'recovered': [result._asdict() for result in recovered],
                        'peak_memory_mb': peak_memory_mb()}, f)
     if over_memory_limit():
         print('  FAILED: over the memory limit')
         return 1
-    return 1 if any(r.outcome in FAILURES for r in results) else 0
+    return 1 if any(r.outcome in FAILURES for r in results) or any(
+        r.outcome in recovery_fuzz.FAILURES for r in recovered) else 0
 
 
 if __name__ == '__main__':

@@ -2,7 +2,8 @@
 
 The runs are test/bagfuzz.py's first seeds, so every base bag (none, bz2, lz4, without an
 index, left open by a killed recorder, the real recording when present) meets every kind
-of damage; two more go through the script as a user runs it. The sample runs in a fresh
+of damage; two more go through the script as a user runs it. Then the two bases without an
+index, damaged the same ways, go through bag_recover.py. The sample runs in a fresh
 interpreter, as make fuzz does, so that its peak memory is its own.
 """
 import json
@@ -15,6 +16,7 @@ import bagfuzz
 from lab3_testing.paths import REPO
 
 SAMPLE = 144  # four runs of each (base, kind) pair with six bases
+RECOVER_SAMPLE = 48  # four runs of each (base, kind) pair with the two bases without an index
 
 
 def test_a_sample_of_damaged_bags_ends_well(tmp_path):
@@ -24,6 +26,7 @@ def test_a_sample_of_damaged_bags_ends_well(tmp_path):
          os.environ.get('PYTHONPATH', '')]))
     done = subprocess.run([sys.executable, os.path.join(REPO, 'test', 'bagfuzz.py'),
                            '--count', str(SAMPLE), '--executable', '2', '--timeout', '30',
+                           '--recover-count', str(RECOVER_SAMPLE),
                            '--keep', str(tmp_path / 'work'), '--json', report],
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           universal_newlines=True, env=env, timeout=1800)
@@ -39,6 +42,11 @@ def test_a_sample_of_damaged_bags_ends_well(tmp_path):
     pairs = {(result.base, result.kind) for result in results}
     assert len(pairs) == len({r.base for r in results}) * len(bagfuzz.KINDS)
     assert all(result.seconds < 30.0 for result in results)
+    recovered = [bagfuzz.recovery_fuzz.Result(**result) for result in found['recovered']]
+    assert len(recovered) == RECOVER_SAMPLE
+    outcomes = [result.outcome for result in recovered]
+    assert outcomes.count('recovered') >= 5 and outcomes.count('refused') >= 20
+    assert len({(r.base, r.kind) for r in recovered}) == 2 * len(bagfuzz.KINDS)
 
 
 def test_the_fuzz_classifies_a_traceback_and_a_leftover(tmp_path):
@@ -64,3 +72,39 @@ def test_the_memory_limit_is_checked(monkeypatch):
     """A run that took the process over 1 GB fails the fuzz."""
     monkeypatch.setattr(bagfuzz, 'peak_memory_mb', lambda: (bagfuzz.MEMORY_LIMIT_MB + 1, 0))
     assert bagfuzz.over_memory_limit()
+
+
+def test_the_recovery_fuzz_classifies_a_half_written_output_and_a_leftover(tmp_path):
+    """The driver must be able to fail: an output rosbag cannot read, a temporary file left
+    behind, a line that counts other messages than the bag holds."""
+    fuzz = bagfuzz.recovery_fuzz
+    bag = tmp_path / fuzz.NAME
+    bag.write_bytes(b'#ROSBAG V2.0\n')
+    out = tmp_path / 'rec.bag'
+
+    def half_written(argv):
+        out.write_bytes(b'#ROSBAG V2.0\n')
+        print('bag_recover.py: wrote %s: 3 messages on 1 topic, 1.00 s of recording; left out '
+              'nothing' % out)
+        return 0
+
+    def leaving(argv):
+        (tmp_path / '.rec.tmp.bag').write_bytes(b'half')
+        print('bag_recover.py: error: %s is damaged' % argv[0], file=sys.stderr)
+        return 1
+
+    def raising(argv):
+        raise KeyError(b'conn')
+
+    for main, outcome in ((half_written, 'leftover'), (leaving, 'leftover'),
+                          (raising, 'traceback')):
+        run = bagfuzz.surgery.run_main(main, [str(bag)])
+        assert fuzz.classify(run, str(bag), b'#ROSBAG V2.0\n')[0] == outcome
+        for name in os.listdir(str(tmp_path)):
+            if name != fuzz.NAME:
+                os.remove(str(tmp_path / name))
+    bagfuzz.surgery.write_chase_bag(str(out))
+    run = bagfuzz.surgery.run_main(
+        lambda argv: print('bag_recover.py: wrote %s: 3 messages on 1 topic, 1.00 s of '
+                           'recording; left out nothing' % out), [str(bag)])
+    assert fuzz.classify(run._replace(status=0), str(bag), b'#ROSBAG V2.0\n')[0] == 'leftover'
