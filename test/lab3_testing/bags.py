@@ -7,7 +7,7 @@ import rospy
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
-from lab3_testing import graph
+from lab3_testing import bagsurgery, graph
 from lab3_testing.processes import ChildProcess
 
 SCAN_TOPIC = '/scan_front'
@@ -83,6 +83,19 @@ def bag_span(path):
     with rosbag.Bag(path) as bag:
         return (rospy.Time.from_sec(bag.get_start_time()),
                 rospy.Time.from_sec(bag.get_end_time()))
+
+
+def drop_index(path):
+    """Leave the bag at ``path`` as a killed recorder does: its chunks, no index; ``path``.
+
+    Every command must then refuse it in one line that names bag_recover.py.
+    """
+    bag_layout = bagsurgery.layout(path)
+    with open(path, 'rb') as stream:
+        cut = bagsurgery.drop_index(bytearray(stream.read()), bag_layout)
+    with open(path, 'wb') as stream:
+        stream.write(cut)
+    return path
 
 
 def play(path, *options, timeout=300.0, wait_for_subscribers=True):

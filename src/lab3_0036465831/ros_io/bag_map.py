@@ -1,18 +1,21 @@
 """An occupancy grid straight from a bag: its tf into a tf2 buffer, each scan at its stamp.
 
-No master and no replay. The bag is read twice, one chunk at a time: first every transform
-on /tf and /tf_static (tf2_msgs/TFMessage or tf1's tf/tfMessage, frame ids with or without
-a leading '/') into a tf2 BufferCore whose cache spans the whole bag, then each scan, placed
+No master and no replay. The bag is read twice with rosbag, through
+:mod:`~lab3_0036465831.ros_io.bagio` (a bad bag is one error): first every transform on /tf
+and /tf_static (tf2_msgs/TFMessage or tf1's tf/tfMessage, frame ids with or without a
+leading '/') into a tf2 BufferCore whose cache spans the whole bag, then each scan, placed
 at its own stamp with tf2's lookup, into a :class:`~lab3_0036465831.core.occupancy_grid.
 OccupancyGridMap`. A scan tf cannot place (before the first or after the last transform of
-its chain, a frame not in the tree) is skipped and counted by reason.
+its chain, a frame not in the tree) is skipped and counted by reason. The scans are read
+serialized (``read_messages(raw=True)``) and their ranges taken with numpy straight from
+the bytes, which costs a fraction of genpy's deserializing.
 """
 from __future__ import annotations
 
 import collections
 import math
 import struct
-from typing import Callable, Dict, List, NamedTuple, Optional
+from typing import Callable, Dict, Iterator, List, NamedTuple, Optional
 
 import genpy
 import numpy as np
@@ -72,9 +75,9 @@ class BagMap(NamedTuple):
 
 
 def scan_topics(bag) -> List[str]:
-    """Return the sorted topics of a bag that carry sensor_msgs/LaserScan."""
-    return sorted({connection.topic for connection in bag.connections
-                   if connection.datatype == SCAN_TYPE})
+    """Return the sorted topics of an open ``rosbag.Bag`` that carry sensor_msgs/LaserScan."""
+    return sorted(name for name, topic in bag.get_type_and_topic_info().topics.items()
+                  if topic.msg_type == SCAN_TYPE)
 
 
 def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
@@ -93,8 +96,8 @@ def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
         matches = [name for name in topics if canonical_topic(name) == wanted]
         if matches:
             return matches[0]
-        others = {connection.datatype for connection in bag.connections
-                  if canonical_topic(connection.topic) == wanted}
+        others = {topic.msg_type for name, topic in bag.get_type_and_topic_info().topics.items()
+                  if canonical_topic(name) == wanted}
         if others:
             raise Lab3Error('topic %s in %s carries %s, not %s'
                             % (wanted, bag_name, ', '.join(sorted(others)), SCAN_TYPE))
@@ -102,7 +105,7 @@ def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
                         % (bag_name, wanted, ', '.join(topics) or 'none'))
     if not topics:
         raise Lab3Error('%s has no LaserScan topic; its topics: %s'
-                        % (bag_name, ', '.join(bagio.bag_topics(bag)) or 'none'))
+                        % (bag_name, bagio.topics_text(bag)))
     if len(topics) > 1:
         raise Lab3Error('%s has %d LaserScan topics (%s); choose one with --scan-topic'
                         % (bag_name, len(topics), ', '.join(topics)))
@@ -226,43 +229,65 @@ def _decode_scan(data: bytes) -> Optional[_Scan]:
         return None
 
 
-def _decode(message_class, raw: bagio.RawMessage):
+def _raw_messages(bag, topics: List[str], message_class, bag_name: str,
+                  progress: Optional[Callable[[float], None]] = None) -> Iterator[tuple]:
+    """Yield (topic, serialized bytes) of the messages on ``topics``, in rosbag's order.
+
+    Each message's type is checked against ``message_class`` (its md5sum, which the raw
+    tuple carries), so that bytes are decoded only by the layout they have.
+
+    Raises:
+        Lab3Error: a message of another definition.
+    """
+    if not topics:
+        return
+    start = bag.get_start_time()
+    span = max(bag.get_end_time() - start, 1e-9)
+    md5sum = message_class._md5sum
+    for topic, raw, t in bag.read_messages(topics=topics, raw=True):
+        datatype, data, message_md5 = raw[0], raw[1], raw[2]
+        if message_md5 != md5sum:
+            raise Lab3Error('%s: %s on %s has an unknown definition (md5 %s)'
+                            % (bag_name, datatype, topic, message_md5))
+        if progress is not None:
+            progress(min(1.0, max(0.0, (t.to_sec() - start) / span)))
+        yield topic, data
+
+
+def _decode(message_class, data: bytes):
     message = message_class()
     try:
-        message.deserialize(raw.data)
+        message.deserialize(data)
     except (genpy.DeserializationError, struct.error, ValueError, TypeError, IndexError):
         return None
     return message
 
 
-def _check_type(connections, message_class, bag_name: str) -> None:
-    for connection in connections:
-        if connection.md5sum != message_class._md5sum:
-            raise Lab3Error('%s: %s on %s has an unknown definition (md5 %s)'
-                            % (bag_name, connection.datatype, connection.topic,
-                               connection.md5sum))
-
-
 def load_tf(bag, bag_name: str, progress: Optional[Callable[[float], None]] = None) -> BagTf:
-    """Read every transform of an open bag into a :class:`BagTf`."""
+    """Read every transform of an open ``rosbag.Bag`` into a :class:`BagTf`."""
     tf = BagTf()
-    connections = bagio.bag_connections(bag, [TF_TOPIC, TF_STATIC_TOPIC])
-    _check_type(connections, TFMessage, bag_name)
-    for raw in bagio.stream_raw_messages(bag, connections, progress):
-        message = _decode(TFMessage, raw)
+    # Every spelling of /tf and /tf_static: tf1-era bags may record 'tf'.
+    topics = [name for name in bagio.bag_topics(bag)
+              if canonical_topic(name) in (TF_TOPIC, TF_STATIC_TOPIC)]
+    for topic, data in _raw_messages(bag, topics, TFMessage, bag_name, progress):
+        # Deserialized into tf2_msgs' own class (rosbag's would be one made from the bag's
+        # definition, which tf2 warns about).
+        message = _decode(TFMessage, data)
         if message is None:
             tf.dropped += 1
             continue
-        static = canonical_topic(raw.topic) == TF_STATIC_TOPIC
+        static = canonical_topic(topic) == TF_STATIC_TOPIC
         for transform in message.transforms:
             tf.add(transform, static)
+    if progress is not None:
+        progress(1.0)
     return tf
 
 
-def _first_frame(bag, connections) -> Optional[str]:
+def _first_frame(bag, topic: str, bag_name: str) -> Optional[str]:
     """Return the frame id of the first decodable scan (reads only as far as that)."""
-    for raw in bagio.stream_raw_messages(bag, connections):
-        scan = _decode_scan(raw.data)
+    for _, data in _raw_messages(bag, [topic], LaserScan, bag_name):
+        scan = _decode_scan(data)
         if scan is not None:
             return normalize_frame_id(scan.frame_id)
     return None
@@ -315,13 +340,11 @@ def map_from_bag(bag_path: str, scan_topic: Optional[str] = None,
         if progress is not None:
             progress(_TF_SHARE + (1.0 - _TF_SHARE) * fraction)
 
-    with bagio.open_bag_streaming(bag_path) as bag:
+    with bagio.open_bag(bag_path) as bag:
         topic = choose_scan_topic(bag, bag_path, scan_topic)
-        connections = bagio.bag_connections(bag, [topic])
-        _check_type(connections, LaserScan, bag_path)
-        if bagio.count_messages(bag, connections) == 0:
+        if bag.get_message_count(topic) == 0:
             raise Lab3Error('%s has no messages on %s' % (bag_path, topic))
-        laser_frame = _first_frame(bag, connections)
+        laser_frame = _first_frame(bag, topic, bag_path)
         if laser_frame is None:
             raise Lab3Error('%s: no scan on %s can be decoded' % (bag_path, topic))
         tf = load_tf(bag, bag_path, tf_progress)
@@ -330,12 +353,12 @@ def map_from_bag(bag_path: str, scan_topic: Optional[str] = None,
         skipped: Dict[str, int] = collections.Counter()
         trajectory: List[tuple] = []
         scans_read = not_selected = 0
-        for raw in bagio.stream_raw_messages(bag, connections, scan_progress):
+        for _, data in _raw_messages(bag, [topic], LaserScan, bag_path, scan_progress):
             scans_read += 1
             if (scans_read - 1) % every_n:
                 not_selected += 1
                 continue
-            scan = _decode_scan(raw.data)
+            scan = _decode_scan(data)
             if scan is None:
                 skipped['not decodable'] += 1
                 continue
@@ -350,6 +373,7 @@ def map_from_bag(bag_path: str, scan_topic: Optional[str] = None,
                 skipped['no usable beams or geometry'] += 1
                 continue
             trajectory.append(pose[:2])
+        scan_progress(1.0)
     values, info = crop_to_known(grid.occupancy(), grid.info())
     if grid.rejected:
         skipped['beyond the largest map'] += grid.rejected

@@ -7,6 +7,7 @@ and the laser's positions computed here from the simulated poses (not through tf
 import os
 import re
 import subprocess
+from io import BytesIO
 
 import numpy as np
 import pytest
@@ -18,7 +19,9 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.core.occupancy_grid import cell_centres
 from lab3_0036465831.reporting import grid_quality
+from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.standins.fer import floorplan, mission
+from lab3_testing.bags import drop_index
 from lab3_testing.grid_maps import read_map
 from lab3_testing.paths import REPO
 
@@ -137,6 +140,18 @@ def tf_bag(path, scans, tf_stamps, tf_class=TFMessage, slash='', frames=('map', 
     return path
 
 
+def test_progress_runs_from_the_tf_to_the_last_scan(tmp_path):
+    from lab3_0036465831.ros_io.bag_map import map_from_bag
+    scans = [100.05 + 0.1 * index for index in range(20)]
+    bag = tf_bag(str(tmp_path / 'p.bag'), scans, [100.0 + 0.1 * index for index in range(25)])
+    fractions = []
+    map_from_bag(bag, progress=fractions.append)
+    assert fractions == sorted(fractions) and 0.0 <= fractions[0] < 0.25
+    assert 0.25 in fractions and fractions[-1] == 1.0
+    # Each scan moves the bar on: it follows the reading, not only the passes' ends.
+    assert len({f for f in fractions if f > 0.25}) >= 15
+
+
 def test_tf1_era_bags_map_the_same(tmp_path, capsys):
     from tf.msg import tfMessage
     scans = [100.05 + 0.1 * index for index in range(20)]
@@ -253,6 +268,23 @@ def cycle_bag(path):
     return path
 
 
+def odd_scan_bag(path):
+    """A bag whose /scan says sensor_msgs/LaserScan but has another definition (and md5)."""
+    import genpy.dynamic
+    odd = genpy.dynamic.generate_dynamic('sensor_msgs/LaserScan', 'float32[] ranges\n')
+    odd_class = odd['sensor_msgs/LaserScan']
+    header = {'topic': '/scan', 'type': 'sensor_msgs/LaserScan', 'md5sum': odd_class._md5sum,
+              'message_definition': 'float32[] ranges\n'}
+    tf_bag(path, [], [100.0, 100.1])
+    with rosbag.Bag(path, 'a') as bag:
+        buffer = BytesIO()
+        odd_class(ranges=[1.0] * 10).serialize(buffer)
+        bag.write('/scan', ('sensor_msgs/LaserScan', buffer.getvalue(), odd_class._md5sum,
+                            odd_class), rospy.Time.from_sec(100.05), raw=True,
+                  connection_header=header)
+    return path, odd_class._md5sum
+
+
 def garbage(path, content):
     with open(path, 'wb') as stream:
         stream.write(content)
@@ -261,9 +293,13 @@ def garbage(path, content):
 
 @pytest.mark.parametrize('make, options, message', [
     (lambda d: str(d / 'missing.bag'), [], 'no such file'),
-    (lambda d: garbage(str(d / 'empty.bag'), b''), [], 'is empty'),
+    (lambda d: garbage(str(d / 'empty.bag'), b''), [], 'empty.bag: empty file'),
     (lambda d: garbage(str(d / 'text.bag'), b'not a bag at all\n' * 100), [],
-     'is not a bag file'),
+     'text.bag: This does not appear to be a bag file'),
+    (lambda d: drop_index(tf_bag(str(d / 'killed.bag'), [100.05], [100.0, 100.1])), [],
+     'killed.bag has no index'),
+    (lambda d: odd_scan_bag(str(d / 'odd.bag'))[0], [],
+     'odd.bag: sensor_msgs/LaserScan on /scan has an unknown definition (md5 '),
     (lambda d: no_scans_bag(str(d / 'tfonly.bag')), [], 'has no LaserScan topic'),
     (lambda d: no_tf_bag(str(d / 'notf.bag')), [], 'has no tf'),
     (lambda d: tf_bag(str(d / 'ok.bag'), [100.05], [100.0, 100.1]),
@@ -289,6 +325,22 @@ def test_bad_input_is_one_line_and_no_output(tmp_path, capsys, make, options, me
     assert captured.err.count('\n') == 1 and message in captured.err, captured.err
     assert sorted(os.listdir(str(out_dir))) == ['m.pgm']
     assert (out_dir / 'm.pgm').read_bytes() == b'old'
+
+
+def test_an_unindexed_bag_names_bag_recover(tmp_path, capsys):
+    bag = drop_index(tf_bag(str(tmp_path / 'killed.bag'), [100.05], [100.0, 100.1]))
+    assert run(bag, '-o', tmp_path / 'm') == 1
+    err = capsys.readouterr().err
+    assert err == 'bag_to_map.py: error: %s\n' % (bagio.UNINDEXED % (bag, bag))
+    assert 'bag_recover.py %s' % bag in err
+
+
+def test_a_scan_of_another_definition_is_named_with_its_md5(tmp_path, capsys):
+    bag, md5sum = odd_scan_bag(str(tmp_path / 'odd.bag'))
+    assert run(bag, '-o', tmp_path / 'm') == 1
+    assert capsys.readouterr().err == (
+        'bag_to_map.py: error: %s: sensor_msgs/LaserScan on /scan has an unknown definition '
+        '(md5 %s)\n' % (bag, md5sum))
 
 
 def test_the_script_itself_exits_cleanly(tmp_path):
