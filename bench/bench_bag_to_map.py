@@ -5,7 +5,8 @@
 Each in its own process, interleaved, ``--repeats`` times:
 
 - floor: ``for topic, msg, t in bag.read_messages(topics=[scan topic, /tf, /tf_static])``,
-  rosbag alone reading (and deserializing) every scan and transform;
+  plain rosbag (no code of this package) reading and deserializing every scan and
+  transform;
 - the script as a user runs it: ``bag_to_map.py BAG -o PREFIX`` with its defaults (every
   scan, 0.05 m), writing the PGM, YAML and PNG into a temporary directory.
 
@@ -22,10 +23,9 @@ import sys
 import tempfile
 import time
 
+import rosbag
+
 from lab3_0036465831.arguments import whole_number
-from lab3_0036465831.errors import Lab3Error
-from lab3_0036465831.ros_io import bagio
-from lab3_0036465831.ros_io.bag_map import choose_scan_topic
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
@@ -54,12 +54,17 @@ def measure(command):
 
 
 def scan_topic(bag_path):
-    """The bag's only LaserScan topic, chosen as bag_to_map.py chooses it."""
+    """The bag's only LaserScan topic (what bag_to_map.py maps by default), by rosbag alone."""
     try:
-        with bagio.open_bag(bag_path) as bag:
-            return choose_scan_topic(bag, bag_path, None)
-    except Lab3Error as err:
-        raise SystemExit(str(err)) from None
+        with rosbag.Bag(bag_path) as bag:
+            topics = [name for name, topic in bag.get_type_and_topic_info().topics.items()
+                      if topic.msg_type == 'sensor_msgs/LaserScan']
+    except rosbag.ROSBagException as err:
+        raise SystemExit('rosbag cannot read %s: %s' % (bag_path, err)) from None
+    if len(topics) != 1:
+        raise SystemExit('%s has %d LaserScan topics; the benchmark needs a bag with one'
+                         % (bag_path, len(topics)))
+    return topics[0]
 
 
 def main() -> int:
