@@ -12,8 +12,9 @@ import os
 from typing import Dict, List, NamedTuple, Optional, Tuple
 
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.bag_map import choose_scan_topic, scan_topics
-from lab3_0036465831.ros_io.frames import normalize_frame_id
+from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
 from lab3_0036465831.reporting.tf_tree import (
     TF_STATIC_TOPIC, Edge, TfTree, Transform, read_tf_tree)
 
@@ -179,7 +180,7 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     facts = BagFacts(bag_name, tree, scan_topic, scan_frame, tuple(angle_mins),
                      tuple(angle_increments), beam_count, 0.0,
                      bag.get_end_time() - bag.get_start_time(), len(scan_topics(bag)),
-                     header_frame_id, _latched(bag.connections_on([TF_STATIC_TOPIC])))
+                     header_frame_id, _latched(bag))
     # The edge above the laser's rigid chain is the one that moves the robot.
     edge = tree.edges.get(facts.moving_frame)
     if edge is not None and edge.count and (edge.static or edge.first_change is None):
@@ -187,11 +188,17 @@ def analyse_bag(bag, bag_name: str, count: int, scan_topic: Optional[str] = None
     return facts._replace(still_seconds=_still_seconds(edge, bag.get_start_time()))
 
 
-def _latched(connections) -> Optional[bool]:
-    """Whether every connection's header says ``latching: 1``; None for no connection."""
-    if not connections:
+def _latched(bag) -> Optional[bool]:
+    """Whether every /tf_static message's connection header says ``latching: 1``.
+
+    None when the bag has no /tf_static (either spelling). The headers come with the
+    messages (``return_connection_header``); the first unlatched one ends the reading.
+    """
+    topics = [name for name in bagio.bag_topics(bag) if canonical_topic(name) == TF_STATIC_TOPIC]
+    if not topics:
         return None
-    return all(connection.header.get('latching') in (b'1', '1') for connection in connections)
+    messages = bag.read_messages(topics=topics, raw=True, return_connection_header=True)
+    return all(header.get('latching') in (b'1', '1') for _, _, _, header in messages)
 
 
 def _still_seconds(edge: Optional[Edge], start: float) -> float:
@@ -207,10 +214,13 @@ def _still_seconds(edge: Optional[Edge], start: float) -> float:
 
 
 def read_bag_facts(path: str, count: int, scan_topic: Optional[str] = None) -> BagFacts:
-    """Open a bag file and read its facts (see :func:`analyse_bag`)."""
-    from lab3_0036465831.ros_io.bagio import open_bag
+    """Open a bag file and read its facts (see :func:`analyse_bag`).
 
-    with open_bag(path) as bag:
+    Raises:
+        Lab3Error: what :func:`analyse_bag` raises, and a bag rosbag cannot read (one
+            line naming it and the reason: see :mod:`~lab3_0036465831.ros_io.bagio`).
+    """
+    with bagio.open_bag(path) as bag:
         return analyse_bag(bag, os.path.basename(path), count, scan_topic)
 
 

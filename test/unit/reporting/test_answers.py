@@ -12,7 +12,9 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.msgs import planar_transform
+from lab3_testing.bags import drop_index
 from lab3_testing.paths import REPO as TOP
 
 # tools/ is on the path (conftest.py): these tests drive the tool's main.
@@ -199,6 +201,20 @@ def test_bad_bags_give_one_clear_line(tmp_path, capsys, setup, match):
     error = capsys.readouterr().err
     assert match in error and error.count('\n') == 1 and 'Traceback' not in error
     assert not out.exists()
+
+
+def test_an_unindexed_bag_names_bag_recover(tmp_path, capsys):
+    good, killed = str(tmp_path / 'good.bag'), str(tmp_path / 'killed.bag')
+    _small_robot_bag(good)
+    _small_robot_bag(killed)
+    drop_index(killed)
+    out = tmp_path / 'answers.md'
+    for bags in (['--bag', killed], ['--bag', good, '--stage-bag', killed]):
+        assert make_answers.main(bags + ['--output', str(out), '--jmbag', '0036465831']) == 1
+        error = capsys.readouterr().err
+        assert error == 'make_answers.py: %s\n' % (bagio.UNINDEXED % (killed, killed))
+        assert 'bag_recover.py' in error
+        assert not out.exists()
 
 
 def test_bag_without_tf_is_refused(tmp_path):

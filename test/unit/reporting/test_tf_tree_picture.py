@@ -19,6 +19,7 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree, tf_tree_picture
+from lab3_testing.bags import drop_index
 from lab3_testing.paths import REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_tf_tree.py')
@@ -224,6 +225,8 @@ def _bad(tmp_path, kind):
         bag = str(tmp_path / 'text.bag')
         with open(bag, 'w') as stream:
             stream.write('not a bag\n')
+    elif kind == 'no index':
+        drop_index(bag)
     elif kind == 'no tf':
         bag = str(tmp_path / 'notf.bag')
         with rosbag.Bag(bag, 'w') as writer:
@@ -250,7 +253,8 @@ def _bad(tmp_path, kind):
 
 @pytest.mark.parametrize('kind, match', [
     ('missing bag', 'no such file'),
-    ('not a bag', 'is not a bag file'),
+    ('not a bag', 'text.bag: This does not appear to be a bag file'),
+    ('no index', r'two\.bag has no index .*: bag_recover\.py \S*two\.bag writes'),
     ('no tf', 'has no /tf or /tf_static'),
     ('bad extension', 'must end in .png, .svg, .pdf, .dot'),
     ('no folder', 'does not exist'),
