@@ -113,27 +113,31 @@ def _launch_references(launch_text, pkg):
     return [p for p in found if p.split('/', 1)[0] not in ('data', 'bags')]
 
 
-def _bag_topics(data):
-    """Return the topics of a bag given as bytes, or None when bagio is not importable."""
+def _bag_topics(data, name='it'):
+    """Return the topics of a bag given as bytes, or None when rosbag is not importable.
+
+    Every message is read and deserialized with rosbag, so that a bag the grader's rosbag
+    cannot read whole is found here; a bag without an index (its recorder was stopped) is
+    one too: rosbag refuses it until bag_recover.py has written it anew.
+
+    Raises:
+        ValueError: rosbag cannot read the bag; the text names it as ``name``.
+    """
     try:
         from lab3_0036465831.ros_io import bagio
     except ImportError:
         return None
-    with tempfile.NamedTemporaryFile(suffix='.bag') as tmp:
-        tmp.write(data)
-        tmp.flush()
+    with tempfile.TemporaryDirectory(prefix='lab3_check_') as folder:
+        path = os.path.join(folder, 'submitted.bag')
+        with open(path, 'wb') as stream:
+            stream.write(data)
         try:
-            with bagio.open_bag(tmp.name, warn=_no_warning) as bag:
-                if bag.recovery is not None:
-                    raise ValueError('it has no index (its recorder was killed)')
-                bag.check_every_chunk()
+            with bagio.open_bag(path) as bag:
+                for _ in bag.read_messages():
+                    pass
                 return set(bag.get_type_and_topic_info().topics)
         except Lab3Error as err:
-            raise ValueError(str(err).replace(tmp.name, 'it')) from err
-
-
-def _no_warning(text):
-    """A bag without an index is a problem of the archive, said as such, not a warning."""
+            raise ValueError(str(err).replace(path, name)) from err
 
 
 def check_archive(path, check_bag_topics=True):
@@ -239,9 +243,9 @@ def _check_content(inner, info, data, check_bag_topics):
         if not check_bag_topics:
             return problems
         try:
-            topics = _bag_topics(data)
+            topics = _bag_topics(data, inner)
         except ValueError as err:
-            problems.append('broken: %s cannot be read as a bag: %s' % (inner, err))
+            problems.append('broken: %s' % err)
             return problems
         name = posixpath.basename(inner)
         if topics is None:

@@ -1,9 +1,10 @@
-"""Every bag reader of the package opens bags through bagio and reports damage the same way.
+"""Every bag reader of the package reads with rosbag under bagio and reports damage the same way.
 
 make_answers.py (the answer sheet), the laser benchmark, the screenshot tool and the
 submission check read bags; carmen_to_bag.py and the generators write them. Each gets a
-damaged bag (or a full disk) and must end with one clear line, as process_turtle_chase.py
-does (test_bag_damage.py), and leave no file behind.
+damaged bag (or a full disk) and must end with one clear line naming the bag and what
+rosbag found, as process_turtle_chase.py does (test_bag_damage.py), and leave no file
+behind.
 """
 import os
 import re
@@ -52,7 +53,10 @@ def scan_bag(path, scans=140):
 
 
 def damage_a_scan(path):
-    """Overwrite the ranges' length of the 6th scan: it no longer fits LaserScan."""
+    """Overwrite the ranges' length of the 6th scan: it no longer fits LaserScan.
+
+    Returns the pattern of the error's text: genpy cannot deserialize the scan.
+    """
     with open(path, 'rb') as f:
         buf = bytearray(f.read())
     layout = surgery.layout(path)
@@ -66,9 +70,7 @@ def damage_a_scan(path):
     surgery.put_u32(buf, record.data_pos + 4 + 8 + 4 + 5 + 28, 1000)
     with open(path, 'wb') as f:
         f.write(buf)
-    return r'%s is damaged: the message at byte %d \(in the chunk at byte %d\) \(connection ' \
-           r'%d\) does not fit its type: a length inside its \d+ bytes runs past their end' % (
-               re.escape(path), record.pos, chunk.pos, conn)
+    return r'cannot read bag %s: DeserializationError: ' % re.escape(path)
 
 
 def test_scan_bag_reads_whole(tmp_path):
@@ -89,14 +91,14 @@ def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
     assert sorted(os.listdir(str(tmp_path))) == ['scans.bag']
 
 
-def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys):
+def test_make_answers_on_a_bag_of_an_unknown_version(tmp_path, capsys):
     path = scan_bag(str(tmp_path / 'scans.bag'))
     with open(path, 'r+b') as f:
-        f.write(b'#ROSBAG V1.2\n')
+        f.write(b'#ROSBAG V9.9\n')
     assert make_answers.main(['--bag', path, '--output', str(tmp_path / 'a.md')]) == 1
-    assert capsys.readouterr().err == ('make_answers.py: %s is a version 1.2 bag; this package '
-                                       'reads version 2.0 bags, the format rosbag writes\n'
-                                       % path)
+    assert capsys.readouterr().err == ('make_answers.py: cannot read bag %s: unknown bag '
+                                       'version 909\n' % path)
+    assert sorted(os.listdir(str(tmp_path))) == ['scans.bag']
 
 
 def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
@@ -108,14 +110,16 @@ def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys)
     assert len(lines) == 1 and re.match(r'bench_laserscan\.py: ' + pattern, lines[0]), lines
 
 
-def test_the_screenshot_tool_refuses_a_damaged_bag(tmp_path):
+def test_the_screenshot_tool_refuses_a_cut_bag(tmp_path):
     path = scan_bag(str(tmp_path / 'scans.bag'))
     with open(path, 'r+b') as f:
         f.truncate(os.path.getsize(path) - 30)
 
     class Args:
         bag = path
-    with pytest.raises(screenshot.ScreenshotError, match=r'scans\.bag is damaged: chunk info'):
+    # rosbag finds the index cut short: no index, as a killed recorder leaves.
+    with pytest.raises(screenshot.ScreenshotError,
+                       match=r'scans\.bag has no index .*: bag_recover\.py '):
         screenshot.run_fer(Args, session=None)
 
 
@@ -127,13 +131,14 @@ def test_the_submission_check_names_a_damaged_bag(tmp_path):
     assert check._bag_topics(good) == {'/tf', '/tf_static', '/scan_front'}
     damage_a_scan(path)
     with open(path, 'rb') as f:
-        with pytest.raises(ValueError, match=r'^it is damaged: the message at byte \d+'):
+        with pytest.raises(ValueError, match=r'^cannot read bag it: DeserializationError: '):
             check._bag_topics(f.read())
     chase = surgery.write_chase_bag(str(tmp_path / 'chase.bag'))
     with open(chase, 'rb') as f:
         unindexed = surgery.drop_index(bytearray(f.read()), surgery.layout(chase))
-    with pytest.raises(ValueError, match='it has no index'):
-        check._bag_topics(bytes(unindexed))
+    with pytest.raises(ValueError, match=r'^bags/x\.bag has no index .*: bag_recover\.py '
+                                         r'bags/x\.bag writes what it holds'):
+        check._bag_topics(bytes(unindexed), 'bags/x.bag')
 
 
 def _small_file_size_limit():

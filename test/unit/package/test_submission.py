@@ -6,9 +6,11 @@ import zipfile
 
 import pytest
 
+from lab3_testing.bags import drop_index
 from lab3_testing.paths import REPO as TOP
 
 from lab3_0036465831.reporting import submission
+from lab3_0036465831.ros_io import bagio
 
 # tools/ is on the path (conftest.py): the check's command line is tested here.
 import check_submission
@@ -217,6 +219,15 @@ def test_a_broken_png_or_bag_is_named(package, tmp_path):
     _, _, problems, _, _ = build_and_check(package, str(tmp_path / 'out'))
     assert 'broken: media/map_stage.png is not a PNG image' in problems
     assert 'broken: bags/%s is not a ROS bag' % PROCESSED[1] in problems
+
+
+def test_a_bag_without_an_index_is_named_with_its_cure(package, tmp_path):
+    """A recording whose recorder was stopped: rosbag (the grader's) refuses it."""
+    drop_index(os.path.join(package, 'bags', EXPLORATION))
+    _, _, problems, _, _ = build_and_check(package, str(tmp_path / 'out'))
+    inner = 'bags/' + EXPLORATION
+    assert ['broken: ' + bagio.UNINDEXED % (inner, inner)] == [
+        p for p in problems if p.startswith('broken:')], problems
 
 
 def test_layout_and_name_problems(package, tmp_path):
