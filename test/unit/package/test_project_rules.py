@@ -1,5 +1,6 @@
 """Rules the whole package keeps: a library without rospy, files that cite nothing outside,
-tests that load no file by path, Python files of at most 450 lines."""
+tests that load no file by path, Python files of at most 450 lines, bags read through
+rosbag's public API alone."""
 import ast
 import os
 import re
@@ -116,3 +117,45 @@ def test_only_bag_recover_reads_the_record_format():
                    'lab3_0036465831.ros_io.bagwrite',
                    'lab3_0036465831.ros_io.bagwrite.atomic_bag_writer'}, \
         'bag_recovery reads the format on its own: %s' % sorted(own)
+
+
+def _rosbag_private_names():
+    """The private attributes of a rosbag.Bag open for reading, and of its class."""
+    import tempfile
+
+    import rosbag
+    from std_msgs.msg import String
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, 'one.bag')
+        with rosbag.Bag(path, 'w') as bag:
+            bag.write('/one', String(data='one'))
+        with rosbag.Bag(path) as bag:
+            names = set(vars(bag)) | set(dir(rosbag.Bag))
+    return {name for name in names if name.startswith('_') and not name.startswith('__')}
+
+
+# The one exception: bag_recover.py's writer keeps a recording's several connections on a
+# topic apart through rosbag's private ``_topic_connections`` (its docstring says why).
+PRIVATE_ROSBAG_ALLOWED = ('src/lab3_0036465831/ros_io/bag_recovery.py',)
+
+
+def test_the_package_reads_bags_through_rosbag_s_public_api():
+    """No code of the package (the tests' bag surgery aside) touches rosbag's insides:
+    ``bag._connections`` and the like change between rosbag releases."""
+    private = _rosbag_private_names()
+    assert {'_connections', '_chunks', '_connection_indexes'} <= private
+    touching = []
+    for name, text in _python_files('src', 'scripts', 'tools', 'bench'):
+        if name in PRIVATE_ROSBAG_ALLOWED:
+            continue
+        for node in ast.walk(ast.parse(text, name)):
+            if (isinstance(node, ast.Attribute) and node.attr in private
+                    and not (isinstance(node.value, ast.Name)
+                             and node.value.id in ('self', 'cls'))):
+                touching.append('%s:%d: .%s' % (name, node.lineno, node.attr))
+            elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                  and node.func.id in ('getattr', 'hasattr', 'setattr') and len(node.args) > 1
+                  and isinstance(node.args[1], ast.Constant) and node.args[1].value in private):
+                touching.append('%s:%d: %s(..., %r)'
+                                % (name, node.lineno, node.func.id, node.args[1].value))
+    assert touching == [], 'use rosbag.Bag\'s public methods:\n' + '\n'.join(touching)
