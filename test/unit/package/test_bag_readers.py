@@ -70,7 +70,7 @@ def damage_a_scan(path):
     surgery.put_u32(buf, record.data_pos + 4 + 8 + 4 + 5 + 28, 1000)
     with open(path, 'wb') as f:
         f.write(buf)
-    return r'cannot read bag %s: DeserializationError: ' % re.escape(path)
+    return r'cannot read bag %s: a message does not deserialize: ' % re.escape(path)
 
 
 def test_scan_bag_reads_whole(tmp_path):
@@ -131,13 +131,13 @@ def test_the_submission_check_names_a_damaged_bag(tmp_path):
     assert check._bag_topics(good) == {'/tf', '/tf_static', '/scan_front'}
     damage_a_scan(path)
     with open(path, 'rb') as f:
-        with pytest.raises(ValueError, match=r'^cannot read bag it: DeserializationError: '):
+        with pytest.raises(ValueError, match=r'^cannot read bag it: a message does not '):
             check._bag_topics(f.read())
     chase = surgery.write_chase_bag(str(tmp_path / 'chase.bag'))
     with open(chase, 'rb') as f:
         unindexed = surgery.drop_index(bytearray(f.read()), surgery.layout(chase))
     with pytest.raises(ValueError, match=r'^bags/x\.bag has no index .*: bag_recover\.py '
-                                         r'bags/x\.bag writes what it holds'):
+                                         r'bags/x\.bag writes '):
         check._bag_topics(bytes(unindexed), 'bags/x.bag')
 
 
