@@ -23,8 +23,19 @@ _PR_SET_PDEATHSIG = 1
 _RUNNING = []
 
 
+def as_in_a_terminal():
+    """In a child: SIGINT at its default, as in a terminal, where Ctrl-C stops a command.
+
+    A test run that a shell without job control started in the background (a CI script's
+    ``cmd &``) has SIGINT ignored, its children inherit that, and Python leaves an ignored
+    SIGINT ignored: the child would not see the Ctrl-C the test sends it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_when_the_test_dies():
     """In the child: get SIGINT when the test process dies, however it dies."""
+    as_in_a_terminal()
     try:
         ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGINT)
     except OSError:

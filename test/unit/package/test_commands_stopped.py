@@ -14,6 +14,7 @@ import pytest
 import rosbag
 
 from lab3_0036465831.standins.turtlesim_model import pose_class
+from lab3_testing.processes import as_in_a_terminal
 from lab3_testing.paths import SCRIPTS, TOOLS
 
 CHASE_SCRIPT = os.path.join(SCRIPTS, 'process_turtle_chase.py')
@@ -51,7 +52,8 @@ def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
     bag = str(tmp_path / 'chase.bag')
     os.link(long_chase, bag)
     process = subprocess.Popen([CHASE_SCRIPT, bag, '/turtle2/pose'], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, universal_newlines=True)
+                               stderr=subprocess.PIPE, universal_newlines=True,
+                               preexec_fn=as_in_a_terminal)
 
     def temporary_files():
         return [name for name in os.listdir(str(tmp_path)) if '.tmp' in name]

@@ -21,6 +21,7 @@ from lab3_0036465831.ros_io import bag_recovery
 
 from lab3_testing import bagsurgery as surgery
 from lab3_testing import unindexed_bags as unindexed
+from lab3_testing.processes import as_in_a_terminal
 from lab3_testing.paths import SCRIPTS
 from lab3_testing.waiting import wait_for
 
@@ -353,7 +354,8 @@ def test_a_recovery_stopped_mid_write_leaves_nothing(tmp_path, signum):
     folder = os.path.dirname(path)
     process = subprocess.Popen([os.path.join(SCRIPTS, 'bag_recover.py'), path],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               universal_newlines=True)
+                               universal_newlines=True,
+                               preexec_fn=as_in_a_terminal)
     try:
         wait_for(lambda: len(os.listdir(folder)) > 1, 'the temporary output', 60.0, 0.005)
         process.send_signal(signum)
