@@ -139,7 +139,8 @@ def chase_figure(series: ChaseSeries, title: Sequence[str], target_label: str):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(7.0, 10.5), dpi=100, layout='constrained')
+    # constrained_layout=: the keyword matplotlib 3.1 (ROS Noetic's) knows; layout= is 3.5+.
+    figure = Figure(figsize=(7.0, 10.5), dpi=100, constrained_layout=True)
     FigureCanvasAgg(figure)
     grid = figure.add_gridspec(3, 1, height_ratios=(3.3, 1.0, 1.0))
     world = figure.add_subplot(grid[0])

@@ -79,7 +79,8 @@ def test_figure_artists_hold_the_series_headless(tmp_path, monkeypatch):
                                                                    series.speed]))
     world = figure.axes[0]
     assert world.get_xlim() == world.get_ylim() == (0.0, chase_recording.WORLD_SIZE)
-    assert world.get_aspect() == 1.0
+    # An equal aspect: matplotlib 3.4+ reports it as 1.0, older ones (Noetic's) as 'equal'.
+    assert world.get_aspect() in (1.0, 'equal')
     out = tmp_path / 'chase.png'
     chase_plot.write_chase_plot(recorder, str(out), '/some/where/chase.bag', '/turtle2/pose')
     assert out.read_bytes()[:8] == PNG_MAGIC
