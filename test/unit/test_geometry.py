@@ -3,10 +3,16 @@ import math
 
 import numpy as np
 import pytest
-from tf import transformations
 
 from lab3_0036465831 import geometry
 from lab3_0036465831.geometry import Pose2D
+
+from lab3_testing.compiled_ros import module
+
+
+@pytest.fixture
+def transformations():
+    return module('tf.transformations')
 
 
 @pytest.mark.parametrize('angle, wrapped', [
@@ -61,14 +67,14 @@ def test_transform_xy_matches_compose_point_by_point():
 
 
 @pytest.mark.parametrize('yaw', [0.0, 0.4, -1.2, math.pi - 1e-9, -math.pi + 1e-9, 2.5])
-def test_quaternion_from_yaw_matches_tf_and_round_trips(yaw):
+def test_quaternion_from_yaw_matches_tf_and_round_trips(yaw, transformations):
     q = geometry.quaternion_from_yaw(yaw)
     np.testing.assert_allclose(q, transformations.quaternion_from_euler(0.0, 0.0, yaw),
                                atol=1e-12)
     assert geometry.yaw_from_quaternion(q[2], q[3]) == pytest.approx(yaw, abs=1e-9)
 
 
-def test_quaternion_multiply_matches_tf():
+def test_quaternion_multiply_matches_tf(transformations):
     rng = np.random.default_rng(4)
     for _ in range(20):
         a = rng.normal(size=4)
@@ -133,7 +139,7 @@ def test_rotate_translate_closed_form_for_arrays_of_angles():
     np.testing.assert_allclose(y, [0.5, 1.5, 0.5], atol=1e-12)
 
 
-def test_compose_transforms_matches_tf_matrices():
+def test_compose_transforms_matches_tf_matrices(transformations):
     rng = np.random.default_rng(6)
     for _ in range(20):
         qa, qb = rng.normal(size=4), rng.normal(size=4)

@@ -4,11 +4,12 @@ import math
 import numpy as np
 import pytest
 import rospy
-import tf2_geometry_msgs
 from geometry_msgs.msg import PointStamped, TransformStamped
 
 from lab3_0036465831.core.planar import (pose_from_transform, poses_equal, rotate_translate,
                                          transform_points, yaw_from_quaternion)
+
+from lab3_testing.compiled_ros import module
 
 
 def _transform(tx, ty, tz, qx, qy, qz, qw):
@@ -22,6 +23,7 @@ def _transform(tx, ty, tz, qx, qy, qz, qw):
 
 
 def _tf2_xy(stamped, x, y):
+    tf2_geometry_msgs = module('tf2_geometry_msgs')
     out = []
     for px, py in zip(x, y):
         point = PointStamped()

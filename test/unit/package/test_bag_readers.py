@@ -20,9 +20,9 @@ from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
 from lab3_testing import bagsurgery as surgery
+from lab3_testing.compiled_ros import module
 
 import bench_laserscan
-import make_answers
 import screenshot
 
 TOP = surgery.TOP
@@ -71,14 +71,19 @@ def damage_a_scan(path):
                re.escape(path), record.pos, chunk.pos, conn)
 
 
-def test_scan_bag_reads_whole(tmp_path):
+@pytest.fixture
+def make_answers():
+    return module('make_answers')
+
+
+def test_scan_bag_reads_whole(tmp_path, make_answers):
     """The bag the tests below damage is a good one before the damage."""
     path = scan_bag(str(tmp_path / 'scans.bag'))
     out = str(tmp_path / 'answers.md')
     assert make_answers.make(path, out, jmbag='0036465831', stage_bag=path) and os.path.exists(out)
 
 
-def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
+def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys, make_answers):
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
     out = tmp_path / 'answers.md'
@@ -89,7 +94,7 @@ def test_make_answers_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
     assert sorted(os.listdir(str(tmp_path))) == ['scans.bag']
 
 
-def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys):
+def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys, make_answers):
     path = scan_bag(str(tmp_path / 'scans.bag'))
     with open(path, 'r+b') as f:
         f.write(b'#ROSBAG V1.2\n')
@@ -100,6 +105,7 @@ def test_make_answers_on_a_version_1_2_bag(tmp_path, capsys):
 
 
 def test_the_laser_benchmark_refuses_a_damaged_bag_in_one_line(tmp_path, capsys):
+    module('tf2_geometry_msgs')  # the benchmark's per-scan reference
     path = scan_bag(str(tmp_path / 'scans.bag'))
     pattern = damage_a_scan(path)
     assert bench_laserscan.main(['--bag', path, '--scans', '10', '--repeats', '1',

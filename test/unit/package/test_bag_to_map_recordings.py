@@ -18,12 +18,13 @@ import rospy
 from lab3_0036465831.core.occupancy_grid import cell_centres
 from lab3_0036465831.reporting import grid_quality
 from lab3_0036465831.standins.fer import floorplan
+from lab3_testing.compiled_ros import module
 from lab3_testing.grid_maps import read_map
 from lab3_testing.paths import REAL_DATA as REAL
 from lab3_testing.paths import REPO
 
 # scripts/ is on the path (conftest.py): these tests drive the script's main.
-import bag_to_map
+bag_to_map = module('bag_to_map')
 
 
 def run(*args):

@@ -3,7 +3,10 @@ import pytest
 import rospy
 from sensor_msgs.msg import LaserScan
 
-from lab3_testing import contract
+from lab3_testing.compiled_ros import module
+
+# The rostests' plumbing: its references place points with tf2_geometry_msgs.
+contract = module('lab3_testing.contract')
 
 NOT_THERE = ('Tf exception: "map" passed to lookupTransform argument target_frame does not '
              'exist. ')

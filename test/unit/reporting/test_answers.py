@@ -10,14 +10,17 @@ import rospy
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io.msgs import planar_transform
+from lab3_testing.compiled_ros import module
 from lab3_testing.paths import REPO as TOP
 
 # tools/ is on the path (conftest.py): these tests drive the tool's main.
-import make_answers
 import make_fer_bag
+
+answers = module('lab3_0036465831.reporting.answers')
+bag_facts = module('lab3_0036465831.reporting.bag_facts')
+make_answers = module('make_answers')
 
 
 def _transform(stamp, parent, child, x, y, z, yaw):

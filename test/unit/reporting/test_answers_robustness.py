@@ -5,17 +5,19 @@ import numpy as np
 import pytest
 import rosbag
 import rospy
-import tf2_ros
 from genpy.dynamic import generate_dynamic
 from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.errors import Lab3Error
+from lab3_testing.compiled_ros import module
 
+answers = module('lab3_0036465831.reporting.answers')
+bag_facts = module('lab3_0036465831.reporting.bag_facts')
 # tools/ is on the path (conftest.py): these tests drive the tool's main.
-import make_answers
+make_answers = module('make_answers')
+tf2_ros = module('tf2_ros')
 
 # tf1's message: the same fields and md5sum as tf2_msgs/TFMessage, another type name.
 TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']

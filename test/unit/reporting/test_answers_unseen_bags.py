@@ -12,11 +12,14 @@ import pytest
 import rosbag
 import rospy
 from genpy.dynamic import generate_dynamic
-from tf.transformations import euler_from_quaternion, quaternion_from_euler
 from tf2_msgs.msg import TFMessage
 
-from lab3_0036465831.reporting import answers, bag_facts
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
+from lab3_testing.compiled_ros import module
+
+answers = module('lab3_0036465831.reporting.answers')
+bag_facts = module('lab3_0036465831.reporting.bag_facts')
+transformations = module('tf.transformations')
 
 # tf1's message type: tf2_msgs/TFMessage's fields and md5sum under the old name.
 TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']
@@ -107,13 +110,13 @@ def test_scan_frame_id_without_slash_is_unchanged(tmp_path):
 def test_rolled_or_pitched_mount_has_the_rpy_tf_echo_shows(tmp_path, rpy):
     """A laser mounted upside down (roll pi) or tilted: its yaw is not 2 atan2(z, w)."""
     path = str(tmp_path / 'upside_down.bag')
-    rotation = tuple(quaternion_from_euler(*rpy))
+    rotation = tuple(transformations.quaternion_from_euler(*rpy))
     _robot_bag(path, mount_rotation=rotation)
     line = next(line for line in _sheet(path).splitlines()
                 if line.startswith('- Rotation quaternion'))
     shown = re.search(r'\(roll (\S+), pitch (\S+), yaw (\S+) degrees\)', line)
     assert shown, line
-    expected = [math.degrees(angle) for angle in euler_from_quaternion(rotation)]
+    expected = [math.degrees(angle) for angle in transformations.euler_from_quaternion(rotation)]
     assert [float(value) for value in shown.groups()] == pytest.approx(expected, abs=1e-6)
 
 

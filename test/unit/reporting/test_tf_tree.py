@@ -11,7 +11,6 @@ import tracemalloc
 import pytest
 import rosbag
 import rospy
-import tf2_ros
 import yaml
 from genpy.dynamic import generate_dynamic
 from geometry_msgs.msg import TransformStamped
@@ -20,6 +19,7 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree
+from lab3_testing.compiled_ros import module
 
 TF1_MESSAGE = generate_dynamic('tf/tfMessage', TFMessage._full_text)['tf/tfMessage']
 
@@ -45,7 +45,7 @@ def _tree(stream):
 
 def _tf2_frames(stream):
     """Feed (transform, authority, static) to tf2; return its allFramesAsYAML, parsed."""
-    core = tf2_ros.BufferCore(rospy.Duration(tf_tree.CACHE_SECONDS))
+    core = module('tf2_ros').BufferCore(rospy.Duration(tf_tree.CACHE_SECONDS))
     for transform, authority, static in stream:
         if static:
             core.set_transform_static(transform, authority)

@@ -11,7 +11,6 @@ import subprocess
 import pytest
 import rosbag
 import rospy
-import tf2_ros
 import yaml
 from genpy.dynamic import generate_dynamic
 from geometry_msgs.msg import TransformStamped
@@ -19,6 +18,7 @@ from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree, tf_tree_picture
+from lab3_testing.compiled_ros import module
 from lab3_testing.paths import REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_tf_tree.py')
@@ -66,7 +66,7 @@ def _two_tree_bag(path):
 
 def _tf2_yaml(path):
     """What tf2's buffer reports after hearing the whole bag (the reference)."""
-    core = tf2_ros.BufferCore(rospy.Duration(tf_tree.CACHE_SECONDS))
+    core = module('tf2_ros').BufferCore(rospy.Duration(tf_tree.CACHE_SECONDS))
     with rosbag.Bag(path) as bag:
         for topic, message, _, header in bag.read_messages(
                 topics=['/tf', '/tf_static'], return_connection_header=True):

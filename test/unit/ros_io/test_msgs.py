@@ -6,14 +6,15 @@ import numpy as np
 import pytest
 import rosbag
 from sensor_msgs.msg import LaserScan
-from tf import transformations
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.ros_io.msgs import connection_header, laser_scan, planar_transform
+from lab3_testing.compiled_ros import module
 
 
 @pytest.mark.parametrize('yaw', [0.0, 0.7, -2.0, math.pi, 3 * math.pi + 0.2, -7.0])
 def test_planar_transform_is_tf_s_rotation_with_a_non_negative_w(yaw):
+    transformations = module('tf.transformations')
     transform = planar_transform(genpy.Time(5, 10), 'map', 'base_link', 1.0, -2.0, 0.25, yaw)
     assert transform.header.frame_id == 'map' and transform.child_frame_id == 'base_link'
     assert transform.header.stamp == genpy.Time(5, 10)
