@@ -9,7 +9,7 @@ DATA := data
 WS := $(shell bash tools/ws_path.sh)
 
 .DEFAULT_GOAL := help
-.PHONY: help setup build test unit rostest integration lint shell demo clean rename
+.PHONY: help setup build test unit noetic rostest integration lint shell demo clean rename
 
 help: ## list the targets
 	@echo "lab3 ($(PKG)): make TARGET"
@@ -22,11 +22,14 @@ setup: ## install missing Debian ROS 1 packages, lay the catkin workspace and bu
 
 build: setup ## same as setup
 
-test: setup data ## flake8, catkin_lint, Python 3.8 check, pytest, every rostest, integration; summary line
+test: setup data ## flake8, catkin_lint, Python 3.8 check, pytest, the Noetic lane, every rostest, integration; summary line (LAB3_SKIP_NOETIC=1: without the Noetic lane)
 	@bash tools/run_tests.sh
 
 unit: setup data ## only the pytest unit tests
 	@STAGES=unit bash tools/run_tests.sh
+
+noetic: setup data ## only the Noetic lane: the unit tests and the commands on Python 3.8 with ROS Noetic's numpy, matplotlib, Pillow, PyYAML (a venv from PyPI)
+	@STAGES=noetic bash tools/run_tests.sh
 
 rostest: setup data ## only the rostest suites (ROSTESTS="test/x.test" for some)
 	@STAGES=rostest bash tools/run_tests.sh

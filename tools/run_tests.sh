@@ -1,16 +1,20 @@
 #!/bin/bash
 # Every check of the package: flake8, catkin_lint, Python 3.8 compatibility, pytest unit
-# tests (no master), rostest suites, and the integration tests (pytest, each running its
-# own master, Xvfb, RViz). Runs them all, fails if any fails, ends with one summary line.
+# tests (no master), the Noetic lane (the unit tests and the commands on ROS Noetic's
+# Python 3.8 and library versions, tools/noetic_lane.sh), rostest suites, and the
+# integration tests (pytest, each running its own master, Xvfb, RViz). Runs them all,
+# fails if any fails, ends with one summary line.
 #   tools/run_tests.sh                   everything
 #   STAGES="unit rostest" tools/run_tests.sh
 #   ROSTESTS="test/a.test" tools/run_tests.sh   only these suites
 #   PYTEST_ADDOPTS='-k name' tools/run_tests.sh   only some pytest tests
 #   LAB3_RESULTS=DIR: where the JUnit results go (default: the workspace's test_results/)
-#   LAB3_SERIAL=1: run the unit tests before the rostests, not alongside them
-# The unit tests (no master, no sim time) run alongside the rostests: the rostests spend
-# most of their time waiting on sim time, and each rostest has its own master on its own
-# port, so the two lanes do not meet; the rostests hold on a busy machine by design.
+#   LAB3_SERIAL=1: run the unit tests and the Noetic lane before the rostests, not alongside
+#   LAB3_SKIP_NOETIC=1: skip the Noetic lane (the summary line says so)
+# The unit tests and then the Noetic lane (no master, no sim time) run alongside the
+# rostests: the rostests spend most of their time waiting on sim time, and each rostest
+# has its own master on its own port, so the lanes do not meet; the rostests hold on a
+# busy machine by design.
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -21,12 +25,13 @@ source env.sh || exit 1
 # (a container, a chroot), use the loopback name.
 getent hosts "$(hostname)" >/dev/null 2>&1 || export ROS_HOSTNAME="${ROS_HOSTNAME:-localhost}"
 pkg="$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' package.xml | head -1)"
-stages="${STAGES:-flake8 catkin_lint py38 unit rostest integration}"
+stages="${STAGES:-flake8 catkin_lint py38 unit noetic rostest integration}"
 results="${LAB3_RESULTS:-$LAB3_WS/test_results}"
 rm -rf "$results"
 mkdir -p "$results"
 failed_checks=()
 passed_checks=()
+skipped_checks=()
 
 check() {  # check NAME COMMAND...: a check that passes or fails as a whole
   local name="$1"; shift
@@ -99,40 +104,73 @@ run_rostests() {
   return $rc
 }
 
-unit_pid=""
-start_unit_lane() {  # the unit tests in the background; finish_unit_lane reports them
-  echo "=== unit (alongside the rostests; its output follows theirs)"
-  run_pytest unit > "$results/unit.out" 2>&1 &
-  unit_pid=$!
+run_stage() {  # run_stage NAME: the command of a stage that runs alongside the rostests
+  case "$1" in
+    unit) run_pytest unit ;;
+    noetic) bash tools/noetic_lane.sh "$results" ;;
+  esac
 }
 
-finish_unit_lane() {
-  [ -n "$unit_pid" ] || return 0
-  local rc=0
-  wait "$unit_pid" || rc=$?
-  unit_pid=""
-  echo "=== unit"
-  cat "$results/unit.out"
-  if [ "$rc" -eq 0 ]; then passed_checks+=(unit); else failed_checks+=(unit); echo "=== unit FAILED"; fi
-}
-
-alongside=""
-if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" unit "* && " $stages " == *" rostest "* ]]; then
-  alongside=1
+skip_noetic=""
+[ "${LAB3_SKIP_NOETIC:-}" != 1 ] || skip_noetic=1
+# The stages that run alongside the rostests, one after the other, in the background.
+alongside=()
+if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" rostest "* ]]; then
+  for stage in unit noetic; do
+    [ "$stage" = noetic ] && [ -n "$skip_noetic" ] && continue
+    [[ " $stages " == *" $stage "* ]] && alongside+=("$stage")
+  done
 fi
+background_pid=""
+start_background() {  # each stage's output and status go to files; finish_background reports
+  [ "${#alongside[@]}" -gt 0 ] && [ -z "$background_pid" ] || return 0
+  echo "=== ${alongside[*]} (alongside the rostests; the output follows theirs)"
+  (
+    for stage in "${alongside[@]}"; do
+      run_stage "$stage" > "$results/$stage.out" 2>&1
+      echo $? > "$results/$stage.status"
+    done
+  ) &
+  background_pid=$!
+}
+
+finish_background() {
+  [ -n "$background_pid" ] || return 0
+  wait "$background_pid"
+  background_pid=""
+  local stage
+  for stage in "${alongside[@]}"; do
+    echo "=== $stage"
+    cat "$results/$stage.out"
+    if [ "$(cat "$results/$stage.status" 2>/dev/null)" = 0 ]; then
+      passed_checks+=("$stage")
+    else
+      failed_checks+=("$stage")
+      echo "=== $stage FAILED"
+    fi
+  done
+}
 
 for stage in $stages; do
   case "$stage" in
     flake8) check flake8 /usr/bin/python3 -m flake8 . ;;
     catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$LAB3_WS/src/$pkg" ;;
     py38) check py38 run_py38 ;;
-    unit) if [ -n "$alongside" ]; then start_unit_lane; else check unit run_pytest unit; fi ;;
-    rostest) check rostest run_rostests; finish_unit_lane ;;
+    unit | noetic)
+      if [ "$stage" = noetic ] && [ -n "$skip_noetic" ]; then
+        echo "=== noetic skipped (LAB3_SKIP_NOETIC=1)"
+        skipped_checks+=(noetic=LAB3_SKIP_NOETIC=1)
+      elif [[ " ${alongside[*]} " == *" $stage "* ]]; then
+        start_background
+      else
+        check "$stage" run_stage "$stage"
+      fi ;;
+    rostest) check rostest run_rostests; finish_background ;;
     integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
 done
 
-finish_unit_lane
-/usr/bin/python3 tools/test_summary.py "$results" \
-  --passed-checks "${passed_checks[*]}" --failed-checks "${failed_checks[*]}"
+finish_background
+/usr/bin/python3 tools/test_summary.py "$results" --passed-checks "${passed_checks[*]}" \
+  --failed-checks "${failed_checks[*]}" --skipped-checks "${skipped_checks[*]}"

@@ -32,12 +32,19 @@ def count_cases(path):
     return passed, failed, skipped
 
 
+# The checks with JUnit files of their own (and their files' names in the results).
+JUNIT = {'unit': 'pytest-unit.xml', 'noetic': 'pytest-noetic.xml',
+         'integration': 'pytest-integration.xml', 'rostest': os.path.join('*', 'rostest-*.xml')}
+
+
 def main(argv=None):
     """Print per-file counts and the summary line; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument('results_dir')
     parser.add_argument('--passed-checks', default='')
     parser.add_argument('--failed-checks', default='')
+    parser.add_argument('--skipped-checks', default='',
+                        help='checks skipped on purpose, each NAME or NAME=WHY')
     args = parser.parse_args(argv)
     files = sorted(glob.glob(os.path.join(args.results_dir, 'pytest*.xml'))
                    + glob.glob(os.path.join(args.results_dir, '*', 'rostest-*.xml')))
@@ -47,19 +54,25 @@ def main(argv=None):
         passed, failed, skipped = passed + p, failed + f, skipped + s
     checks_ok = args.passed_checks.split()
     checks_bad = args.failed_checks.split()
-    # A whole-check stage (no JUnit file of its own) counts as one case.
-    with_junit = ('unit', 'rostest', 'integration')
+    checks_skipped = [name.replace('=', ' (', 1) + ')' if '=' in name else name
+                      for name in args.skipped_checks.split()]
+    # A check without a JUnit file of its own counts as one case; so does one whose file
+    # is missing (it failed before its tests ran).
     for name in checks_ok:
-        if name not in with_junit:
+        if name not in JUNIT:
             passed += 1
     for name in checks_bad:
-        if name not in with_junit or not files:
+        if name not in JUNIT or not glob.glob(os.path.join(args.results_dir, JUNIT[name])):
             failed += 1
     if checks_bad and failed == 0:
         failed = len(checks_bad)
     print('checks passed: %s' % (' '.join(checks_ok) or '-'))
     print('checks failed: %s' % (' '.join(checks_bad) or '-'))
-    print('summary: %d passed, %d failed, %d skipped' % (passed, failed, skipped))
+    if checks_skipped:
+        print('checks skipped: %s' % ', '.join(checks_skipped))
+    print('summary: %d passed, %d failed, %d skipped%s' % (
+        passed, failed, skipped,
+        '; skipped on purpose: %s' % ', '.join(checks_skipped) if checks_skipped else ''))
     return 1 if (failed or checks_bad) else 0
 
 

@@ -9,6 +9,7 @@ import io
 import math
 import os
 import subprocess
+import sys
 
 import numpy as np
 import rosbag
@@ -18,7 +19,9 @@ from lab3_testing.paths import REAL_DATA, REPO
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
 GENERATOR = os.path.join(REPO, 'tools', 'make_chase_bags.py')
 REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
-PYTHON = '/usr/bin/python3'
+# The tests' own Python (the Noetic lane's is another), never python3 on PATH, which may
+# have no ROS.
+PYTHON = sys.executable
 SESSION_SECONDS = '20'
 
 

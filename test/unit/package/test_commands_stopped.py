@@ -7,6 +7,7 @@ import math
 import os
 import signal
 import subprocess
+import sys
 import time
 
 import genpy
@@ -76,7 +77,7 @@ def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
 @pytest.mark.parametrize('duration', ['inf', 'nan', '0', '-5', 'soon'])
 def test_a_chase_recording_of_no_or_endless_length_is_refused(tmp_path, duration):
     """--duration inf ran until the disk was full; 0 and -5 wrote an empty recording."""
-    result = subprocess.run(['/usr/bin/python3', CHASE_TOOL, '--kind', 'mouse', '--duration',
+    result = subprocess.run([sys.executable, CHASE_TOOL, '--kind', 'mouse', '--duration',
                              duration, '--out-dir', str(tmp_path)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
     assert result.returncode == 2

@@ -13,6 +13,7 @@ import pytest
 import rosbag
 
 from lab3_0036465831.standins import chase_recording
+from lab3_testing.compiled_ros import NOETIC_LANE
 from lab3_testing.paths import REPO
 from lab3_testing.chase_runs import (GENERATOR, PYTHON, REAL_BAG, check_processed_bag, digest,
                                      expected_stdout, generate, independent_expectation,
@@ -121,6 +122,10 @@ def test_progress_bar_on_a_terminal_and_stdout_stays_exact(sessions):
     assert plain.stderr == ''  # not a terminal: no progress bar
 
 
+# strict: once the distances are the same on both Pythons, this marker must go.
+@pytest.mark.xfail(NOETIC_LANE, strict=True, reason=(
+    'the committed bags are made on Python 3.11; core/chase.py\'s math.hypot rounds the '
+    'last bit of some distances otherwise on 3.8 (Python 3.10 changed it)'))
 def test_committed_processed_bags_are_up_to_date(tmp_path):
     with open(os.path.join(REPO, 'mk', 'chase.mk')) as mk:
         text = mk.read()
