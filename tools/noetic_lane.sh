@@ -94,5 +94,5 @@ export PATH="$venv/bin:$PATH"
 export LAB3_NOETIC_LANE=1
 versions="$(grep -E '^(numpy|matplotlib|Pillow|PyYAML)==' "$requirements" | tr '\n' ' ')"
 echo "noetic: $(python3 --version) ($(command -v python3)); $versions"
-python3 -m pytest -q -p no:cacheprovider -rsx test/unit test/noetic \
+python3 -m pytest -q -p no:cacheprovider -rfEsx test/unit test/noetic \
   --junitxml="$results/pytest-noetic.xml"

@@ -127,8 +127,9 @@ start_background() {  # each stage's output and status go to files; finish_backg
   echo "=== ${alongside[*]} (alongside the rostests; the output follows theirs)"
   (
     for stage in "${alongside[@]}"; do
+      start=$SECONDS
       run_stage "$stage" > "$results/$stage.out" 2>&1
-      echo $? > "$results/$stage.status"
+      echo "$? $((SECONDS - start))" > "$results/$stage.status"
     done
   ) &
   background_pid=$!
@@ -138,11 +139,12 @@ finish_background() {
   [ -n "$background_pid" ] || return 0
   wait "$background_pid"
   background_pid=""
-  local stage
+  local stage status seconds
   for stage in "${alongside[@]}"; do
-    echo "=== $stage"
+    read -r status seconds < "$results/$stage.status" || status=1
+    echo "=== $stage (${seconds:-?} s)"
     cat "$results/$stage.out"
-    if [ "$(cat "$results/$stage.status" 2>/dev/null)" = 0 ]; then
+    if [ "$status" = 0 ]; then
       passed_checks+=("$stage")
     else
       failed_checks+=("$stage")
