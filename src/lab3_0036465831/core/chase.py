@@ -14,20 +14,6 @@ TURTLESIM_WORLD_SIZE = 499.0 / 45.0
 _POSE_FIELDS = ('pose', 'position', 'point')
 
 
-def _position_path(message) -> Optional[List[str]]:
-    """Find the fields leading from ``message`` to the one with ``x`` and ``y``."""
-    path: List[str] = []
-    while True:
-        slots = getattr(message, '__slots__', ())
-        if 'x' in slots and 'y' in slots:
-            return path
-        field = next((name for name in _POSE_FIELDS if name in slots), None)
-        if field is None:
-            return None
-        path.append(field)
-        message = getattr(message, field)
-
-
 class PoseReader:
     """Read the planar position (x, y) of the pose messages on one topic.
 
@@ -40,7 +26,7 @@ class PoseReader:
         """Read the messages of ``topic``; with ``one_type``, refuse a second message type."""
         self._topic = topic
         self._one_type = one_type
-        self._paths: Dict[str, List[str]] = {}
+        self._paths: Dict[str, List[str]] = {}  # message type -> the fields to x and y
 
     def __call__(self, message) -> Tuple[float, float]:
         """Return the message's (x, y).
@@ -51,20 +37,24 @@ class PoseReader:
         """
         path = self._paths.get(message._type)
         if path is None:
-            path = self._new_type(message)
+            path = self._paths[message._type] = self._position_path(message)
         for field in path:
             message = getattr(message, field)
         return float(message.x), float(message.y)
 
-    def _new_type(self, message) -> List[str]:
-        path = _position_path(message)
-        if path is None:
-            raise Lab3Error('topic %s carries %s, which has no x and y position (nor a pose '
-                            'with one)' % (self._topic, message._type))
+    def _position_path(self, message) -> List[str]:
         if self._one_type and self._paths:
             raise Lab3Error('%s carries several message types: %s' % (
                 self._topic, ', '.join(sorted(set(self._paths) | {message._type}))))
-        self._paths[message._type] = path
+        path: List[str] = []
+        inner = message
+        while not {'x', 'y'} <= set(getattr(inner, '__slots__', ())):
+            field = next((name for name in _POSE_FIELDS if name in inner.__slots__), None)
+            if field is None:
+                raise Lab3Error('topic %s carries %s, which has no x and y position (nor a '
+                                'pose with one)' % (self._topic, message._type))
+            path.append(field)
+            inner = getattr(inner, field)
         return path
 
 
@@ -110,13 +100,11 @@ class ChaseTracker:
             self.unusable_chaser_poses += 1
             return self.distance_travelled, -1.0
         if self.previous_position is not None:
-            self.distance_travelled += math.hypot(x - self.previous_position[0],
-                                                  y - self.previous_position[1])
+            self.distance_travelled += distance(self.previous_position, (x, y))
         self.previous_position = (x, y)
         if self.target_position is None:
             return self.distance_travelled, -1.0
-        return self.distance_travelled, math.hypot(self.target_position[0] - x,
-                                                   self.target_position[1] - y)
+        return self.distance_travelled, distance((x, y), self.target_position)
 
     @property
     def duration(self) -> float:
@@ -146,6 +134,16 @@ class ChaseTracker:
             lines.append('the chase session lasts 0 s (%s), so the average velocity is shown '
                          'as 0.00' % _poses(self.pose_count, 'chaser'))
         return lines
+
+
+def distance(a: Tuple[float, float], b: Tuple[float, float]) -> float:
+    """Return the Euclidean distance between two points.
+
+    Written out rather than ``math.hypot``, whose last bit Python 3.10 changed: this gives
+    the same bits on Noetic's Python 3.8 and on 3.11, and so the same processed bags.
+    """
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def _poses(count: int, role: str) -> str:

@@ -18,7 +18,7 @@ from lab3_0036465831.reporting.package_info import (  # noqa: F401 (read here by
     j_of, jmbag_from_package, package_name)
 from lab3_0036465831.reporting.bag_facts import BagFacts
 from lab3_0036465831.reporting.tf_tree import CACHE_SECONDS, Transform
-from lab3_0036465831.ros_io.bag_map import SCAN_TYPE
+from lab3_0036465831.ros_io.scan_topics import SCAN_TYPE
 
 
 def _past_the_last(j: int, beam_count: int) -> str:

@@ -13,7 +13,7 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
-from lab3_0036465831.ros_io.bag_map import choose_scan_topic, scan_topics
+from lab3_0036465831.ros_io.scan_topics import choose_scan_topic, scan_topics
 from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
 from lab3_0036465831.reporting.tf_tree import (
     TF_STATIC_TOPIC, Edge, TfTree, Transform, read_tf_tree)

@@ -29,10 +29,10 @@ from lab3_0036465831.core.occupancy_grid import (DEFAULT_CLEAR_RANGE, GridInfo,
 from lab3_0036465831.core.planar import pose_from_transform
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io.scan_topics import choose_scan_topic
 from lab3_0036465831.ros_io.frames import (TF_STATIC_TOPIC, TF_TOPIC, canonical_topic,
                                            normalize_frame_id)
 
-SCAN_TYPE = 'sensor_msgs/LaserScan'
 _IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 # tf2 keeps transforms this long (s): longer than any bag, so nothing is dropped as old.
 _CACHE_SECONDS = 10 ** 9
@@ -72,44 +72,6 @@ class BagMap(NamedTuple):
     occupied: int
     free: int
     unknown: int
-
-
-def scan_topics(bag) -> List[str]:
-    """Return the sorted topics of an open ``rosbag.Bag`` that carry sensor_msgs/LaserScan."""
-    return sorted(name for name, topic in bag.get_type_and_topic_info().topics.items()
-                  if topic.msg_type == SCAN_TYPE)
-
-
-def choose_scan_topic(bag, bag_name: str, requested: Optional[str]) -> str:
-    """Return the scan topic: the one requested, else the bag's only LaserScan topic.
-
-    Either spelling names a topic ('scan_rear' is /scan_rear); the bag's own spelling is
-    returned.
-
-    Raises:
-        Lab3Error: the topic is not in the bag or carries another type; no LaserScan
-            topic; several and none requested.
-    """
-    topics = scan_topics(bag)
-    if requested is not None:
-        wanted = canonical_topic(requested)
-        matches = [name for name in topics if canonical_topic(name) == wanted]
-        if matches:
-            return matches[0]
-        others = {topic.msg_type for name, topic in bag.get_type_and_topic_info().topics.items()
-                  if canonical_topic(name) == wanted}
-        if others:
-            raise Lab3Error('topic %s in %s carries %s, not %s'
-                            % (wanted, bag_name, ', '.join(sorted(others)), SCAN_TYPE))
-        raise Lab3Error('%s has no topic %s; its LaserScan topics: %s'
-                        % (bag_name, wanted, ', '.join(topics) or 'none'))
-    if not topics:
-        raise Lab3Error('%s has no LaserScan topic; its topics: %s'
-                        % (bag_name, bagio.topics_text(bag)))
-    if len(topics) > 1:
-        raise Lab3Error('%s has %d LaserScan topics (%s); choose one with --scan-topic'
-                        % (bag_name, len(topics), ', '.join(topics)))
-    return topics[0]
 
 
 class BagTf:

@@ -22,11 +22,12 @@ from lab3_0036465831.reporting import grid_quality
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.standins.fer import floorplan, mission
 from lab3_testing.bags import drop_index
+from lab3_testing.compiled_ros import module
 from lab3_testing.grid_maps import read_map
 from lab3_testing.paths import REPO
 
 # scripts/ is on the path (conftest.py): these tests drive the script's main.
-import bag_to_map
+bag_to_map = module('bag_to_map')
 
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
 
