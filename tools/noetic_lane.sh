@@ -26,7 +26,7 @@ requirements="test/noetic/requirements.txt"
 # This machine's ROS Python packages the tests and commands import, each pure Python (tf,
 # tf2_ros and tf2_geometry_msgs import compiled ones: tests that need them skip).
 ros_packages=(catkin catkin_pkg genmsg genpy rosbag rosclean roscpp rosgraph roslaunch roslib
-  rosmaster rospkg rospy geometry_msgs nav_msgs rosgraph_msgs sensor_msgs std_msgs tf2_msgs
+  rosmaster rospkg rospy geometry_msgs nav_msgs rosgraph_msgs sensor_msgs std_msgs std_srvs tf2_msgs
   visualization_msgs actionlib_msgs laser_geometry tf tf2_geometry_msgs tf2_ros)
 dist_packages=/usr/lib/python3/dist-packages
 

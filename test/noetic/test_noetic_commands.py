@@ -36,10 +36,10 @@ def _run(command, cwd, python=None):
 
 
 def _both(tmp_path, command, inputs=()):
-    """Run ``command`` here (as its executable) and on the machine's Python, each in its own
-    folder holding copies of ``inputs``; return both results and folders."""
+    """Run ``command`` on this lane's Python and on the machine's, each in its own folder
+    holding copies of ``inputs``; return both results and folders."""
     runs = []
-    for name, python in (('noetic', None), ('machine', MACHINE_PYTHON)):
+    for name, python in (('noetic', sys.executable), ('machine', MACHINE_PYTHON)):
         folder = tmp_path / name
         folder.mkdir()
         for path in inputs:
