@@ -7,6 +7,7 @@ assignment's Stage command lines work against it unchanged.
 import math
 import os
 import threading
+import time
 
 import rospkg
 import rospy
@@ -15,12 +16,13 @@ from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Twist, Ve
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Header
+from std_msgs.msg import Header, UInt32
 from std_srvs.srv import Empty, EmptyResponse
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.geometry import quaternion_from_yaw
 from lab3_0036465831.standins.stage.command_line import parse_stageros_args
+from lab3_0036465831.standins.stage.lockstep import Lockstep
 from lab3_0036465831.standins.stage.sim import WATCHDOG, StageSimulation, transform_quaternion
 from lab3_0036465831.standins.stage.wall_timer import WallTimer
 from lab3_0036465831.standins.stage.world import load_world
@@ -48,6 +50,12 @@ class StageSim:
     sim-time timer would wait for a clock that only it advances. The world is loaded before
     anything is published, so no node sees a clock without the transforms.
 
+    Lockstep (``~lockstep``, the stand-in's own: Stage has nothing like it): each step waits
+    until the driver has answered the last /clock on ``lockstep_ack`` and every cmd_vel it
+    counted there has arrived (``Lockstep``), so a driver commanding once per /clock never
+    falls behind, however busy the machine; the first step waits for the driver's first
+    answer and for its /clock subscription.
+
     Command line: ``stage_sim.py [-g] [-u] [-c] [WORLD_FILE]``, as stageros (``-u`` and
     ``-c`` are accepted and change nothing); a world file given there wins over ~world.
 
@@ -55,6 +63,7 @@ class StageSim:
         ~world (str, default: the package's worlds/simple_rps.world): the Stage world file.
         ~speedup (float, default 1.0): sim seconds per wall second with the window.
         ~base_watchdog_timeout (float, default 0.2): sim seconds a cmd_vel lasts (0: forever).
+        ~lockstep (bool, default false): step only once the driver has answered (above).
 
     Sets ``/use_sim_time`` to true.
 
@@ -75,6 +84,8 @@ class StageSim:
     Subscribes:
         cmd_vel (geometry_msgs/Twist): linear.x, linear.y (dropped by a differential drive)
             and angular.z, held for ~base_watchdog_timeout.
+        lockstep_ack (std_msgs/UInt32), with ~lockstep only: the driver's answer to the last
+            /clock (the first: that it is ready), the number of cmd_vel it has sent so far.
 
     Services:
         reset_positions (std_srvs/Empty): put the robot back at its start pose.
@@ -90,6 +101,7 @@ class StageSim:
         world_path = args.world or rospy.get_param('~world', default_world)
         self.speedup = float(rospy.get_param('~speedup', 1.0))
         watchdog = float(rospy.get_param('~base_watchdog_timeout', WATCHDOG))
+        self.lockstep = Lockstep() if rospy.get_param('~lockstep', False) else None
         if not self.speedup > 0.0:
             raise SystemExit('stage_sim: ~speedup must be positive, got %r' % self.speedup)
         try:
@@ -124,10 +136,16 @@ class StageSim:
                                                       queue_size=10)
         self.clock_publisher = rospy.Publisher('/clock', Clock, queue_size=10)
         self.tf_broadcaster = tf2_ros.TransformBroadcaster()
-        rospy.loginfo('stage_sim: world %s, step %.0f ms, %s, %d beams over %.2f deg',
+        rospy.loginfo('stage_sim: world %s, step %.0f ms, %s%s, %d beams over %.2f deg',
                       world_path, world.interval_sim * 1000.0,
                       'speedup %g' % self.speedup if args.gui else 'headless, unpaced',
+                      ', in lockstep with its driver' if self.lockstep else '',
                       laser.samples, math.degrees(laser.fov))
+        if self.lockstep:
+            rospy.on_shutdown(self.lockstep.close)
+            self.ack_subscriber = rospy.Subscriber(
+                'lockstep_ack', UInt32, lambda msg: self.lockstep.answered(msg.data),
+                queue_size=100)
         self.cmd_subscriber = rospy.Subscriber('cmd_vel', Twist, self.cmd_vel_callback,
                                                queue_size=10)
         self.reset_service = rospy.Service('reset_positions', Empty, self.reset_callback)
@@ -139,6 +157,8 @@ class StageSim:
         """Take the commanded velocity (linear.x, linear.y, angular.z, as stageros)."""
         with self.lock:
             self.sim.command(msg.linear.x, msg.angular.z, msg.linear.y)
+        if self.lockstep:
+            self.lockstep.command_received()
 
     def reset_callback(self, _request):
         """Put the robot back at its start pose."""
@@ -148,7 +168,7 @@ class StageSim:
 
     def step_callback(self):
         """Advance the world one step and publish everything stageros publishes."""
-        if rospy.is_shutdown():
+        if rospy.is_shutdown() or (self.lockstep and not self.wait_for_the_driver()):
             return
         with self.lock:
             step = self.sim.step()
@@ -160,6 +180,19 @@ class StageSim:
         except rospy.ROSException:
             if not rospy.core.is_shutdown_requested():
                 raise  # not the shutdown closing the publishers under a step
+
+    def wait_for_the_driver(self):
+        """In lockstep: wait until the next step's turn; False when shutting down."""
+        while not rospy.is_shutdown():
+            if self.lockstep.wait_turn(1.0):
+                # The driver's ready answer says its /clock subscription is connected; the
+                # publisher's side counts it a moment later, and the first /clock must not
+                # go out before it does (the driver would wait for it for ever).
+                if self.sim.steps or self.clock_publisher.get_num_connections():
+                    self.lockstep.stepped()
+                    return True
+                time.sleep(0.01)
+        return False
 
     def publish(self, step, stamp, seq):
         """Publish one step's messages in stageros's order, the clock last."""

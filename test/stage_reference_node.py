@@ -2,26 +2,27 @@
 """rostest: scripts/stage_sim.py driven like the real stageros was, against its recordings.
 
 For each reference world (willow-erratic, simple_rps, open_field: see
-test/lab3_testing/stage_recordings.py) the test starts the simulator with its window's
-pacing (0.5x: the recordings ran at 1x), waits until the simulator's cmd_vel subscription
-has connected, then sends one Twist per /clock from the recordings' script (leaving out
-the first one where the recording lost it), calls reset_positions at t = 26 s and stops at
-t = 30 s. Its run starts on another clock than the recording's; its step s is compared
-with the recording's step s - shift.
+test/lab3_testing/stage_recordings.py) the test starts the simulator headless and in
+lockstep with its driver (``~lockstep``: each step waits for the driver's answer to the
+last /clock and for the commands it counted), waits until the simulator has connected to
+every subscription of the test and to its cmd_vel, then sends one Twist per /clock from the
+recordings' script (leaving out the first one where the recording lost it), calls
+reset_positions at t = 26 s and stops at t = 30 s. It answers a /clock once every message
+of that step has arrived, so no step is lost, and no command is late however busy the
+machine (the recordings' own driver kept up with a paced 1x Stage). Its run starts on
+another clock than the recording's; its step s is compared with the recording's step
+s - shift.
 
 Checked, per world: the start pose (the world file's, in odom = Stage's world frame), the
-poses along the script at every step against the recording (within 5 cm and 0.02 rad), up
-to a step where a busy machine made a command late, so that the run's commands part from
-the recording's (never in the first phase of the script), and from there against Stage
-(the library, whose runs equal the recordings) fed the commands the run received; odometry
-and tf one step behind the ground truth, the watchdog stopping the robot after the last
-command, the stall (no motion while /odom's twist shows a command), the pose after reset,
-header.seq, the scan fields and the first scan's ranges against the real first scan (at
-least 97 % within 5 cm).
+poses and twists along the script at every step against the recording (within 5 cm and
+0.02 rad; the commanded twists equal), and every step against Stage (the library, whose
+runs equal the recordings) fed the commands the run received; odometry and tf one step
+behind the ground truth, the watchdog stopping the robot after the last command, the stall
+(no motion while /odom's twist shows a command), the pose after reset, header.seq, the scan
+fields and the first scan's ranges against the real first scan (at least 97 % within 5 cm).
 """
 import json
 import math
-import subprocess
 import sys
 import threading
 import unittest
@@ -33,6 +34,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
+from std_msgs.msg import UInt32
 from std_srvs.srv import Empty
 from tf2_msgs.msg import TFMessage
 
@@ -41,17 +43,16 @@ from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import paths
-from lab3_testing.processes import interrupt_then_kill
+from lab3_testing.processes import ChildProcess
 from lab3_testing.stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,
                                            read_recording, script, step_number)
-from lab3_testing.waiting import wait_for
+from lab3_testing.waiting import DEFAULT_TIMEOUT, wait_for
 
 PACKAGE = 'lab3_0036465831'
 SIMULATOR = paths.script('stage_sim.py')
-# Half the recordings' pace, so that a driver on a busy machine still answers each /clock
-# before the next step (the recordings' own ran at 1x with a window).
-SPEEDUP = 0.5
 DEADLINE = 400.0   # wall seconds a run may take on a loaded machine
+# The topics (and the last of a step's three transforms) a step publishes before its clock.
+STEP_MESSAGES = ('/odom', '/base_pose_ground_truth', '/base_scan', 'base_footprint')
 
 
 def pose_of(msg):
@@ -60,18 +61,31 @@ def pose_of(msg):
             yaw_from_quaternion(pose.orientation.z, pose.orientation.w))
 
 
+class Unscanned(StageSimulation):
+    """Stage (the library) without its laser, to replay a run's motion: the replay compares
+    poses and velocities only (the motion never reads the laser), and the ray tracing
+    would be most of its time."""
+
+    def scan(self, pose):
+        return NO_RANGES, NO_RANGES
+
+
+NO_RANGES = np.zeros(0, dtype=np.float32)
+
+
 class ScriptedRun:
     """One simulator run on a world: the driver, and every message it published."""
 
     def __init__(self, name):
         self.name = name
         self.run = RUNS[name]
-        self.lock = threading.Lock()
+        self.changed = threading.Condition()
         self.messages = {}
         self.first_clock = None
         self.clocks = 0
         self.sent = []
         self.reset_clock = None
+        self.failure = None
         self.subscribers = [
             rospy.Subscriber('odom', Odometry, self.keep, callback_args='/odom',
                              queue_size=1000),
@@ -79,46 +93,61 @@ class ScriptedRun:
                              callback_args='/base_pose_ground_truth', queue_size=1000),
             rospy.Subscriber('base_scan', LaserScan, self.keep, callback_args='/base_scan',
                              queue_size=1000),
-            rospy.Subscriber('/tf', TFMessage, self.keep_tf, queue_size=3000)]
+            rospy.Subscriber('/tf', TFMessage, self.keep_tf, queue_size=3000),
+            rospy.Subscriber('/clock', Clock, self.drive, queue_size=10)]
         self.publisher = rospy.Publisher('cmd_vel', Twist, queue_size=10)
-        self.process = subprocess.Popen(
-            [sys.executable, SIMULATOR, self.run.world, '_speedup:=%g' % SPEEDUP],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        self.subscribers.append(rospy.Subscriber('/clock', Clock, self.drive, queue_size=10))
+        # Latched: the ready answer reaches the simulator however late it connects.
+        self.answers = rospy.Publisher('lockstep_ack', UInt32, queue_size=10, latch=True)
+        self.process = ChildProcess([sys.executable, SIMULATOR, '-g', self.run.world,
+                                     '_lockstep:=true'])
         try:
-            self.finished = wait_for(lambda: self.done, 'the run to reach t = %g s' % END_AFTER,
-                                     DEADLINE)
-        except AssertionError:
-            self.finished = False
+            wait_for(self.connected, 'the simulator to connect to the test', DEADLINE)
+            self.answers.publish(UInt32(0))   # ready: the first step may come
+            wait_for(lambda: self.done or self.failure,
+                     'the run to reach t = %g s' % END_AFTER, DEADLINE)
+        except AssertionError as err:
+            self.failure = self.failure or str(err)
         for subscriber in self.subscribers:
             subscriber.unregister()
-        interrupt_then_kill(self.process)
+        self.process.stop()
         self.publisher.unregister()
+        self.answers.unregister()
+        if self.failure:
+            self.failure += '\n' + self.process.describe()
+
+    @property
+    def finished(self):
+        return self.done and not self.failure
+
+    def connected(self):
+        """Whether the simulator publishes to every subscription and listens to cmd_vel."""
+        return all(subscriber.get_num_connections() for subscriber in self.subscribers) \
+            and self.publisher.get_num_connections()
 
     @property
     def done(self):
-        with self.lock:
+        with self.changed:
             return self.first_clock is not None and \
                 self.clocks > step_number(END_AFTER) and self.reset_clock is not None
 
     def keep(self, msg, topic):
-        with self.lock:
+        with self.changed:
             self.messages[(topic, step_number(msg.header.stamp.to_sec()))] = msg
+            self.changed.notify_all()
 
     def keep_tf(self, msg):
-        with self.lock:
+        with self.changed:
             for transform in msg.transforms:
                 key = (transform.child_frame_id, step_number(transform.header.stamp.to_sec()))
                 self.messages.setdefault(key, []).append(transform)
+            self.changed.notify_all()
 
     def drive(self, msg):
-        """One Twist per /clock, as the recordings' driver; the reset at t = 26 s."""
+        """One Twist per /clock, as the recordings' driver; the reset at t = 26 s; then the
+        answer that lets the simulator take its next step."""
         clock = step_number(msg.clock.to_sec())
-        with self.lock:
+        with self.changed:
             if self.first_clock is None:
-                # As for the open field: wait until the simulator listens.
-                if self.publisher.get_num_connections() == 0:
-                    return
                 self.first_clock = clock
             since = clock - self.first_clock
             self.clocks = since
@@ -130,8 +159,21 @@ class ScriptedRun:
             self.sent.append(clock)
         if since == step_number(RESET_AFTER) and self.reset_clock is None:
             rospy.ServiceProxy('reset_positions', Empty)()
-            with self.lock:
+            with self.changed:
                 self.reset_clock = clock
+        if self.done:
+            return   # the simulator waits until it is stopped
+        # Every message of the step first: the simulator's publishers then never queue
+        # more than one step, and the run holds every step.
+        with self.changed:
+            arrived = self.changed.wait_for(
+                lambda: all((key, clock) in self.messages for key in STEP_MESSAGES),
+                DEFAULT_TIMEOUT)
+            if not arrived:
+                self.failure = 'step %d: only %s of its messages arrived' % (clock, [
+                    key for key in STEP_MESSAGES if (key, clock) in self.messages])
+                return
+        self.answers.publish(UInt32(len(self.sent)))
 
     def topic(self, name):
         return {step: msg for (topic, step), msg in self.messages.items() if topic == name}
@@ -152,7 +194,8 @@ class TestStageAgainstRecordings(unittest.TestCase):
             self.skipTest('the reference recording of %s (../shared/data/real) is absent'
                           % name)
         run = self.runs[name]
-        self.assertTrue(run.finished, '%s: the run did not reach t = 30 s' % name)
+        self.assertTrue(run.finished, '%s: the run did not reach t = 30 s: %s'
+                        % (name, run.failure))
         check(name, run, self.recordings[name])
 
     def shift(self, name, run):
@@ -175,47 +218,35 @@ class TestStageAgainstRecordings(unittest.TestCase):
         theirs_truth = {s: m for (t, s), m in recorded.items()
                         if t == '/base_pose_ground_truth'}
         reset = step_number(RUNS[name].first_clock + RESET_AFTER)
-        compared, parted = 0, None
+        compared = 0
         for step in range(1, reset + 1):   # the reset is checked on its own
-            if step + shift not in ours_truth or step not in theirs_truth:
-                continue
-            if step in theirs_odom and step + shift in ours_odom:
+            if step not in theirs_truth or step + shift < 1:
+                continue   # the recording lacks it, or the run has not begun
+            self.assertIn(step + shift, ours_truth, step)   # the run holds every step
+            if step in theirs_odom:
                 ours_twist = ours_odom[step + shift].twist.twist
                 theirs_twist = theirs_odom[step].twist.twist
-                if parted is None and (ours_twist.linear.x, ours_twist.angular.z) != \
-                        (theirs_twist.linear.x, theirs_twist.angular.z):
-                    parted = step
-            if parted is not None:
-                break
+                self.assertEqual((ours_twist.linear.x, ours_twist.angular.z),
+                                 (theirs_twist.linear.x, theirs_twist.angular.z), step)
             ours, theirs = pose_of(ours_truth[step + shift]), pose_of(theirs_truth[step])
             self.assertLessEqual(math.hypot(ours[0] - theirs[0], ours[1] - theirs[1]),
                                  0.05, step)
             self.assertLessEqual(abs(math.remainder(ours[2] - theirs[2], 2 * math.pi)),
                                  0.02, step)
             compared += 1
-        print('%s: %d steps as the recording%s' % (
-            name, compared, '' if parted is None else
-            '; from step %d a command came late (a busy machine), compared with Stage '
-            'run on the commands received instead' % parted))
-        self.assertGreater(compared, 0)
-        if parted is None:
-            self.assertGreater(compared, 250)
+        print('%s: %d steps as the recording' % (name, compared))
+        self.assertGreater(compared, 250)
         self.assert_stage_replays_the_run(name, run, reset + shift)
 
     def assert_stage_replays_the_run(self, name, run, last):
         """The run's poses are Stage's (the library) for the commands the run received."""
         odoms, truths = run.topic('/odom'), run.topic('/base_pose_ground_truth')
-        sim = StageSimulation(load_world(RUNS[name].world))
+        sim = Unscanned(load_world(RUNS[name].world))
         compared = 0
-        # The two subscriptions connect one after the other (a busy machine: some steps
-        # apart); before both have, the robot is at rest.
-        first = max(min(odoms), min(truths))
         for step in range(1, last + 1):
-            if step < first:
-                sim.step()
-                continue
-            if step not in odoms or step not in truths:
-                break
+            # Every subscription was connected before the first step: the run holds all.
+            self.assertIn(step, odoms, step)
+            self.assertIn(step, truths, step)
             twist = odoms[step].twist.twist
             sim.command(twist.linear.x, twist.angular.z)   # the velocity of step `step`
             replayed = sim.step()
