@@ -39,11 +39,11 @@ from std_srvs.srv import Empty
 from tf2_msgs.msg import TFMessage
 
 from lab3_0036465831.geometry import yaw_from_quaternion
-from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import paths
 from lab3_testing.processes import ChildProcess
+from lab3_testing.stage_motion import Unscanned
 from lab3_testing.stage_recordings import (END_AFTER, RESET_AFTER, RUNS, available,
                                            read_recording, script, step_number)
 from lab3_testing.waiting import DEFAULT_TIMEOUT, wait_for
@@ -59,18 +59,6 @@ def pose_of(msg):
     pose = msg.pose.pose
     return (pose.position.x, pose.position.y,
             yaw_from_quaternion(pose.orientation.z, pose.orientation.w))
-
-
-class Unscanned(StageSimulation):
-    """Stage (the library) without its laser, to replay a run's motion: the replay compares
-    poses and velocities only (the motion never reads the laser), and the ray tracing
-    would be most of its time."""
-
-    def scan(self, pose):
-        return NO_RANGES, NO_RANGES
-
-
-NO_RANGES = np.zeros(0, dtype=np.float32)
 
 
 class ScriptedRun:
@@ -239,7 +227,8 @@ class TestStageAgainstRecordings(unittest.TestCase):
         self.assert_stage_replays_the_run(name, run, reset + shift)
 
     def assert_stage_replays_the_run(self, name, run, last):
-        """The run's poses are Stage's (the library) for the commands the run received."""
+        """The run's poses are Stage's (the library; its motion only) for the commands the
+        run received."""
         odoms, truths = run.topic('/odom'), run.topic('/base_pose_ground_truth')
         sim = Unscanned(load_world(RUNS[name].world))
         compared = 0

@@ -17,7 +17,6 @@ from lab3_testing.paths import REPO as TOP
 
 # tools/ is on the path (conftest.py): these tests drive the tool's main.
 import make_answers
-import make_fer_bag
 
 
 def _transform(stamp, parent, child, x, y, z, yaw):
@@ -127,12 +126,10 @@ def test_sheet_of_a_different_robot_bag(tmp_path):
 
 
 @pytest.fixture(scope='module')
-def fer_bag(tmp_path_factory):
+def fer_bag(fer_bag_path, tmp_path_factory):
     """A freshly generated FER bag (named as the course's) and its sheet."""
-    folder = tmp_path_factory.mktemp('answers')
-    path = str(folder / 'fer-bc-ground-floor.bag')
-    assert make_fer_bag.main(['--output', path]) == 0
-    out = str(folder / 'answers.md')
+    path = fer_bag_path
+    out = str(tmp_path_factory.mktemp('answers') / 'answers.md')
     assert make_answers.main(['--bag', path, '--output', out]) == 0
     with open(out) as stream:
         return path, stream.read()

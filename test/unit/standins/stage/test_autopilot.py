@@ -9,11 +9,11 @@ from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.geometry import Pose2D
 from lab3_0036465831.standins.stage.autopilot import PurePursuit, plan_tour
 from lab3_0036465831.standins.stage.grid import OccupancyGrid
-from lab3_0036465831.standins.stage.sim import StageSimulation
 from lab3_0036465831.standins.stage.world import load_world
 
 from lab3_testing import stage_world as stage_testworld
 from lab3_testing.paths import REPO
+from lab3_testing.stage_motion import Unscanned
 
 
 @pytest.fixture(scope='module')
@@ -54,7 +54,7 @@ def test_tour_keeps_its_clearance_and_closes(package_world):
 
 def test_following_the_tour_covers_the_world_without_touching_a_wall(package_world):
     plan = plan_tour(package_world, package_world.robot.pose)
-    sim = StageSimulation(package_world)
+    sim = Unscanned(package_world)   # the follower and the stall never read the laser
     follower = PurePursuit(plan.path, speed=0.6)
     visited = np.zeros(len(plan.waypoints), dtype=bool)
     for _ in range(1300):  # 130 s of sim time
