@@ -80,19 +80,26 @@ run_pytest() {  # run_pytest FOLDER: one pytest suite, its JUnit file named afte
     --junitxml="$results/pytest-$1.xml"
 }
 
+children_cpu() {  # CPU seconds of this shell's finished children (rostest and its nodes)
+  local stat
+  read -r -a stat < "/proc/$$/stat"
+  echo $(( (stat[15] + stat[16]) / $(getconf CLK_TCK) ))
+}
+
 run_rostests() {
   local tests f rc=0
   if [ -n "${ROSTESTS:-}" ]; then read -r -a tests <<<"$ROSTESTS"; else tests=(test/*.test); fi
   for f in "${tests[@]}"; do
     [ -f "$f" ] || continue
     echo "--- rostest $(basename "$f")"
-    local start=$SECONDS
+    local start=$SECONDS cpu
+    cpu=$(children_cpu)
     if rostest --results-base-dir="$results" "$pkg" "$(basename "$f")" \
         > "$results/$(basename "$f").log" 2>&1; then
-      echo "    ok ($((SECONDS - start)) s)"
+      echo "    ok ($((SECONDS - start)) s; $(($(children_cpu) - cpu)) s of CPU)"
     else
       rc=1
-      echo "    FAILED ($((SECONDS - start)) s); log: $results/$(basename "$f").log"
+      echo "    FAILED ($((SECONDS - start)) s; $(($(children_cpu) - cpu)) s of CPU); log: $results/$(basename "$f").log"
       tail -40 "$results/$(basename "$f").log"
     fi
   done
