@@ -106,6 +106,7 @@ class StageSimulation:
         self._goal = (0.0, 0.0, 0.0)
         self._command_ns = 0
         self._previous: Optional[Pose2D] = None
+        self._last_scan = None   # ((pose, body poses), (ranges, intensities))
         self.reset()
 
     @property
@@ -146,7 +147,18 @@ class StageSimulation:
         return bool(self.grid.lookup(self.grid.solid, cx, cy).any())
 
     def scan(self, pose: Pose2D) -> Tuple[np.ndarray, np.ndarray]:
-        """Return (ranges, intensities) of the laser with the robot at ``pose``."""
+        """Return (ranges, intensities) of the laser with the robot at ``pose``.
+
+        A scan depends only on the pose and on where the body is drawn (the world is
+        fixed): a robot standing or stalled gets the last scan again, not traced anew.
+        """
+        key = (pose, tuple(self._mapped))
+        if self._last_scan is None or self._last_scan[0] != key:
+            self._last_scan = (key, self._trace(pose))
+        ranges, intensities = self._last_scan[1]
+        return ranges.copy(), intensities.copy()
+
+    def _trace(self, pose: Pose2D) -> Tuple[np.ndarray, np.ndarray]:
         laser = self.world.robot.laser
         ranger = stage_compose(pose, laser.pose)
         sensor = laser.sensor

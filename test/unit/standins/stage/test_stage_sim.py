@@ -96,6 +96,22 @@ def test_odometry_and_scan_are_one_step_behind_the_ground_truth(room):
         previous = step.pose
 
 
+def test_a_robot_standing_still_scans_as_a_fresh_world_would(room):
+    # Its scan is not traced again: it must be the same as a fresh trace, and its own.
+    sim = StageSimulation(room)
+    sim.command(0.3, 0.4)
+    sim.step()
+    sim.step()   # moved twice: its body is drawn at two poses
+    steps = [sim.step() for _ in range(4)]   # the watchdog has stopped it
+    assert all(step.pose == steps[0].pose for step in steps)
+    steps[1].ranges[:] = -1.0
+    fresh = StageSimulation(room)
+    fresh._mapped = list(sim._mapped)
+    for step in steps[2:]:
+        assert np.array_equal(step.ranges, fresh.scan(step.pose)[0])
+        assert np.array_equal(step.intensities, fresh.scan(step.pose)[1])
+
+
 def test_a_command_lasts_the_watchdog_then_the_robot_stops(room):
     sim = StageSimulation(room)
     sim.step()
