@@ -10,7 +10,9 @@
 #   LAB3_SERIAL=1: run the unit tests before the rostests, not alongside them
 # The unit tests (no master, no sim time) run alongside the rostests: the rostests spend
 # most of their time waiting on sim time, and each rostest has its own master on its own
-# port, so the two lanes do not meet; the rostests hold on a busy machine by design.
+# port, so the two lanes do not meet; the rostests hold on a busy machine by design. Once
+# the unit tests are done, their lane takes rostest suites from the same queue: never more
+# than two lanes at once.
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -80,47 +82,93 @@ run_pytest() {  # run_pytest FOLDER: one pytest suite, its JUnit file named afte
     --junitxml="$results/pytest-$1.xml"
 }
 
-children_cpu() {  # CPU seconds of this shell's finished children (rostest and its nodes)
+children_cpu() {  # children_cpu PID: CPU seconds of that shell's finished children
   local stat
-  read -r -a stat < "/proc/$$/stat"
+  read -r -a stat < "/proc/$1/stat"
   echo $(( (stat[15] + stat[16]) / $(getconf CLK_TCK) ))
 }
 
-run_rostests() {
-  local tests f rc=0
+queue="$results/.rostest_queue"
+queue_rostests() {  # the suites to run, one a line, for the lanes to take one by one
+  local tests
   if [ -n "${ROSTESTS:-}" ]; then read -r -a tests <<<"$ROSTESTS"; else tests=(test/*.test); fi
-  for f in "${tests[@]}"; do
-    [ -f "$f" ] || continue
-    echo "--- rostest $(basename "$f")"
-    local start=$SECONDS cpu
-    cpu=$(children_cpu)
-    if rostest --results-base-dir="$results" "$pkg" "$(basename "$f")" \
-        > "$results/$(basename "$f").log" 2>&1; then
-      echo "    ok ($((SECONDS - start)) s; $(($(children_cpu) - cpu)) s of CPU)"
+  for f in "${tests[@]}"; do [ -f "$f" ] && echo "$f"; done > "$queue"
+}
+
+next_rostest() {  # print the next suite of the queue and take it off (nothing when empty)
+  (
+    flock 9
+    local f
+    f="$(head -n 1 "$queue")"
+    [ -n "$f" ] && sed -i 1d "$queue"
+    echo "$f"
+  ) 9>"$queue.lock"
+}
+
+rostest_lane() {  # run suites from the queue until it is empty; fails if any failed
+  local f rc=0 me=$BASHPID name start cpu
+  while f="$(next_rostest)"; [ -n "$f" ]; do
+    name="$(basename "$f")"
+    start=$SECONDS
+    cpu=$(children_cpu "$me")
+    if rostest --results-base-dir="$results" "$pkg" "$name" > "$results/$name.log" 2>&1; then
+      printf -- '--- rostest %s\n    ok (%d s; %d s of CPU)\n' "$name" \
+        $((SECONDS - start)) $(($(children_cpu "$me") - cpu))
     else
       rc=1
-      echo "    FAILED ($((SECONDS - start)) s; $(($(children_cpu) - cpu)) s of CPU); log: $results/$(basename "$f").log"
-      tail -40 "$results/$(basename "$f").log"
+      printf -- '--- rostest %s\n    FAILED (%d s; %d s of CPU); log: %s\n%s\n' "$name" \
+        $((SECONDS - start)) $(($(children_cpu "$me") - cpu)) "$results/$name.log" \
+        "$(tail -40 "$results/$name.log")"
     fi
   done
   return $rc
 }
 
+run_rostests() {
+  queue_rostests
+  rostest_lane
+}
+
 unit_pid=""
+rostests_done=""
 start_unit_lane() {  # the unit tests in the background; finish_unit_lane reports them
   echo "=== unit (alongside the rostests; its output follows theirs)"
-  run_pytest unit > "$results/unit.out" 2>&1 &
+  # Once they are done, the lane takes suites from the rostest queue too (if the rostest
+  # stage is still to come or under way).
+  if [ -z "$rostests_done" ]; then queue_rostests; else : > "$queue"; fi
+  (
+    run_pytest unit > "$results/unit.out" 2>&1
+    echo $? > "$results/unit.rc"
+    rostest_lane > "$results/rostest_second_lane.out" 2>&1
+    echo $? > "$results/rostest_second_lane.rc"
+  ) &
   unit_pid=$!
 }
 
 finish_unit_lane() {
   [ -n "$unit_pid" ] || return 0
-  local rc=0
-  wait "$unit_pid" || rc=$?
+  wait "$unit_pid"
   unit_pid=""
+  if [ -s "$results/rostest_second_lane.out" ]; then
+    echo "=== rostest (the suites run beside the first lane once the unit tests were done)"
+    cat "$results/rostest_second_lane.out"
+  fi
+  if [ "$(cat "$results/rostest_second_lane.rc" 2>/dev/null)" != 0 ] \
+      && [[ " ${passed_checks[*]} " == *" rostest "* ]]; then
+    local kept=() c
+    for c in "${passed_checks[@]}"; do [ "$c" = rostest ] || kept+=("$c"); done
+    passed_checks=("${kept[@]}")
+    failed_checks+=(rostest)
+    echo "=== rostest FAILED"
+  fi
   echo "=== unit"
   cat "$results/unit.out"
-  if [ "$rc" -eq 0 ]; then passed_checks+=(unit); else failed_checks+=(unit); echo "=== unit FAILED"; fi
+  if [ "$(cat "$results/unit.rc" 2>/dev/null)" = 0 ]; then
+    passed_checks+=(unit)
+  else
+    failed_checks+=(unit)
+    echo "=== unit FAILED"
+  fi
 }
 
 alongside=""
@@ -134,7 +182,9 @@ for stage in $stages; do
     catkin_lint) check catkin_lint catkin_lint -W2 --strict --offline "$LAB3_WS/src/$pkg" ;;
     py38) check py38 run_py38 ;;
     unit) if [ -n "$alongside" ]; then start_unit_lane; else check unit run_pytest unit; fi ;;
-    rostest) check rostest run_rostests; finish_unit_lane ;;
+    rostest) if [ -n "$unit_pid" ]; then check rostest rostest_lane; else check rostest run_rostests; fi
+             rostests_done=1
+             finish_unit_lane ;;
     integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
