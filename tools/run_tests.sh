@@ -82,7 +82,7 @@ run_pytest() {  # run_pytest FOLDER: one pytest suite, its JUnit file named afte
     --junitxml="$results/pytest-$1.xml"
 }
 
-children_cpu() {  # children_cpu PID: CPU seconds of that shell's finished children
+children_cpu() {  # children_cpu PID: CPU seconds of that process's finished children
   local stat
   read -r -a stat < "/proc/$1/stat"
   echo $(( (stat[15] + stat[16]) / $(getconf CLK_TCK) ))
@@ -105,19 +105,29 @@ next_rostest() {  # print the next suite of the queue and take it off (nothing w
   ) 9>"$queue.lock"
 }
 
+run_rostest() {  # run_rostest NAME: one suite, its log and its CPU seconds beside the results
+  # In a subshell of its own, whose only child is rostest: its children's CPU is the suite's
+  # (a lane's shell also reaps the other lane when it ends).
+  (
+    rostest --results-base-dir="$results" "$pkg" "$1" > "$results/$1.log" 2>&1
+    rc=$?
+    children_cpu "$BASHPID" > "$results/$1.cpu"
+    exit $rc
+  )
+}
+
 rostest_lane() {  # run suites from the queue until it is empty; fails if any failed
-  local f rc=0 me=$BASHPID name start cpu
+  local f rc=0 name start
   while f="$(next_rostest)"; [ -n "$f" ]; do
     name="$(basename "$f")"
     start=$SECONDS
-    cpu=$(children_cpu "$me")
-    if rostest --results-base-dir="$results" "$pkg" "$name" > "$results/$name.log" 2>&1; then
-      printf -- '--- rostest %s\n    ok (%d s; %d s of CPU)\n' "$name" \
-        $((SECONDS - start)) $(($(children_cpu "$me") - cpu))
+    if run_rostest "$name"; then
+      printf -- '--- rostest %s\n    ok (%d s; %s s of CPU)\n' "$name" \
+        $((SECONDS - start)) "$(cat "$results/$name.cpu")"
     else
       rc=1
-      printf -- '--- rostest %s\n    FAILED (%d s; %d s of CPU); log: %s\n%s\n' "$name" \
-        $((SECONDS - start)) $(($(children_cpu "$me") - cpu)) "$results/$name.log" \
+      printf -- '--- rostest %s\n    FAILED (%d s; %s s of CPU); log: %s\n%s\n' "$name" \
+        $((SECONDS - start)) "$(cat "$results/$name.cpu")" "$results/$name.log" \
         "$(tail -40 "$results/$name.log")"
     fi
   done
