@@ -14,7 +14,8 @@
 # The unit tests and then the Noetic lane (no master, no sim time) run alongside the
 # rostests: the rostests spend most of their time waiting on sim time, and each rostest
 # has its own master on its own port, so the lanes do not meet; the rostests hold on a
-# busy machine by design.
+# busy machine by design. Once those stages are done, their lane takes rostest suites from
+# the same queue as the first: never more than two lanes at once.
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -85,23 +86,61 @@ run_pytest() {  # run_pytest FOLDER: one pytest suite, its JUnit file named afte
     --junitxml="$results/pytest-$1.xml"
 }
 
-run_rostests() {
-  local tests f rc=0
+children_cpu() {  # children_cpu PID: CPU seconds of that process's finished children
+  local stat
+  read -r -a stat < "/proc/$1/stat"
+  echo $(( (stat[15] + stat[16]) / $(getconf CLK_TCK) ))
+}
+
+queue="$results/.rostest_queue"
+queue_rostests() {  # the suites to run, one a line, for the lanes to take one by one
+  local tests
   if [ -n "${ROSTESTS:-}" ]; then read -r -a tests <<<"$ROSTESTS"; else tests=(test/*.test); fi
-  for f in "${tests[@]}"; do
-    [ -f "$f" ] || continue
-    echo "--- rostest $(basename "$f")"
-    local start=$SECONDS
-    if rostest --results-base-dir="$results" "$pkg" "$(basename "$f")" \
-        > "$results/$(basename "$f").log" 2>&1; then
-      echo "    ok ($((SECONDS - start)) s)"
+  for f in "${tests[@]}"; do [ -f "$f" ] && echo "$f"; done > "$queue"
+}
+
+next_rostest() {  # print the next suite of the queue and take it off (nothing when empty)
+  (
+    flock 9
+    local f
+    f="$(head -n 1 "$queue")"
+    [ -n "$f" ] && sed -i 1d "$queue"
+    echo "$f"
+  ) 9>"$queue.lock"
+}
+
+run_rostest() {  # run_rostest NAME: one suite, its log and its CPU seconds beside the results
+  # In a subshell of its own, whose only child is rostest: its children's CPU is the suite's
+  # (a lane's shell also reaps the other lane when it ends).
+  (
+    rostest --results-base-dir="$results" "$pkg" "$1" > "$results/$1.log" 2>&1
+    rc=$?
+    children_cpu "$BASHPID" > "$results/$1.cpu"
+    exit $rc
+  )
+}
+
+rostest_lane() {  # run suites from the queue until it is empty; fails if any failed
+  local f rc=0 name start
+  while f="$(next_rostest)"; [ -n "$f" ]; do
+    name="$(basename "$f")"
+    start=$SECONDS
+    if run_rostest "$name"; then
+      printf -- '--- rostest %s\n    ok (%d s; %s s of CPU)\n' "$name" \
+        $((SECONDS - start)) "$(cat "$results/$name.cpu")"
     else
       rc=1
-      echo "    FAILED ($((SECONDS - start)) s); log: $results/$(basename "$f").log"
-      tail -40 "$results/$(basename "$f").log"
+      printf -- '--- rostest %s\n    FAILED (%d s; %s s of CPU); log: %s\n%s\n' "$name" \
+        $((SECONDS - start)) "$(cat "$results/$name.cpu")" "$results/$name.log" \
+        "$(tail -40 "$results/$name.log")"
     fi
   done
   return $rc
+}
+
+run_rostests() {
+  queue_rostests
+  rostest_lane
 }
 
 run_stage() {  # run_stage NAME: the command of a stage that runs alongside the rostests
@@ -122,15 +161,21 @@ if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" rostest "* ]]; then
   done
 fi
 background_pid=""
+rostests_done=""
 start_background() {  # each stage's output and status go to files; finish_background reports
   [ "${#alongside[@]}" -gt 0 ] && [ -z "$background_pid" ] || return 0
-  echo "=== ${alongside[*]} (alongside the rostests; the output follows theirs)"
+  echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"
+  # Once its stages are done, the lane takes suites from the rostest queue too (when the
+  # rostest stage is still to come or under way).
+  if [ -z "$rostests_done" ]; then queue_rostests; else : > "$queue"; fi
   (
     for stage in "${alongside[@]}"; do
       start=$SECONDS
       run_stage "$stage" > "$results/$stage.out" 2>&1
       echo "$? $((SECONDS - start))" > "$results/$stage.status"
     done
+    rostest_lane > "$results/rostest_second_lane.out" 2>&1
+    echo $? > "$results/rostest_second_lane.rc"
   ) &
   background_pid=$!
 }
@@ -139,6 +184,18 @@ finish_background() {
   [ -n "$background_pid" ] || return 0
   wait "$background_pid"
   background_pid=""
+  if [ -s "$results/rostest_second_lane.out" ]; then
+    echo "=== rostest (the suites run in the second lane, once its stages were done)"
+    cat "$results/rostest_second_lane.out"
+  fi
+  if [ "$(cat "$results/rostest_second_lane.rc" 2>/dev/null)" != 0 ] \
+      && [[ " ${passed_checks[*]} " == *" rostest "* ]]; then
+    local kept=() c
+    for c in "${passed_checks[@]}"; do [ "$c" = rostest ] || kept+=("$c"); done
+    passed_checks=("${kept[@]}")
+    failed_checks+=(rostest)
+    echo "=== rostest FAILED"
+  fi
   local stage status seconds
   for stage in "${alongside[@]}"; do
     read -r status seconds < "$results/$stage.status" || status=1
@@ -167,7 +224,10 @@ for stage in $stages; do
       else
         check "$stage" run_stage "$stage"
       fi ;;
-    rostest) check rostest run_rostests; finish_background ;;
+    rostest)
+      if [ -n "$background_pid" ]; then check rostest rostest_lane; else check rostest run_rostests; fi
+      rostests_done=1
+      finish_background ;;
     integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
