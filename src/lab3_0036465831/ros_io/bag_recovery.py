@@ -24,6 +24,7 @@ import struct
 from typing import Callable, Dict, Iterable, Iterator, NamedTuple, Optional, Union
 
 import genpy
+import rosbag
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io.bagwrite import atomic_bag_writer
@@ -36,23 +37,12 @@ _FEED = 1 << 20  # bytes read from the file, or fed to a decompressor, at a time
 MOST_HEADER = 1 << 16  # no record's header is near this long (a message's: 38 bytes)
 
 
-class Connection(NamedTuple):
-    """A connection record: id, topic, connection header (names to bytes), where it is."""
-
-    id: int
-    topic: str
-    header: Dict[str, bytes]
-    pos: str
-
-
-class Message(NamedTuple):
-    """A message data record: its connection, time, serialized message, where it is."""
-
-    conn: int
-    secs: int
-    nsecs: int
-    data: bytes
-    pos: str
+#: A connection record: id, topic, connection header (names to bytes), where it is.
+Connection = NamedTuple('Connection', [('id', int), ('topic', str),
+                                       ('header', Dict[str, bytes]), ('pos', str)])
+#: A message data record: its connection, time, serialized message, where it is.
+Message = NamedTuple('Message', [('conn', int), ('secs', int), ('nsecs', int),
+                                 ('data', bytes), ('pos', str)])
 
 
 class Recovered(NamedTuple):
@@ -108,8 +98,8 @@ def check_recoverable(path: str) -> int:
     """Check that ``path`` is a bag left without an index; return where its records start.
 
     Raises:
-        Lab3Error: missing, a directory, unreadable, empty, not a version 2.0 bag, a bag
-            with an index (rosbag reads it as it is), encrypted, or a damaged file header.
+        Lab3Error: missing, a directory, unreadable, empty, not a version 2.0 bag, one
+            whose index rosbag reads, encrypted, or a damaged file header.
     """
     if os.path.isdir(path):
         raise Lab3Error('%s is a directory, not a bag file' % path)
@@ -139,14 +129,19 @@ def check_recoverable(path: str) -> int:
     if fields.get(b'encryptor') == b'rosbag/AesCbcEncryptor':
         raise Lab3Error('%s is encrypted (rosbag/AesCbcEncryptor): its chunks cannot be read '
                         'without the key' % path)
-    if index_pos > size:
-        raise Lab3Error('%s is cut short: its index should start at byte %d, but the file ends '
-                        'at byte %d (an incomplete copy?); bag_recover.py is for a recording '
-                        'left without an index' % (path, index_pos, size))
-    if index_pos != 0:
+    if index_pos != 0 and _rosbag_reads(path):
         raise Lab3Error('%s has an index (from byte %d): rosbag reads it as it is'
                         % (path, index_pos))
     return start + 8 + length + _U32.unpack_from(head, start + 4 + length)[0]
+
+
+def _rosbag_reads(path: str) -> bool:
+    """Tell whether rosbag finds an index it can read (not if cut short or damaged)."""
+    try:
+        rosbag.Bag(path).close()
+    except rosbag.ROSBagUnindexedException:
+        return False
+    return True
 
 
 class _Records:
@@ -270,7 +265,8 @@ class Walk:
 
     def _header(self, pos: int):
         """Read the header of the record at ``pos``: (fields, data_pos, data_length), or
-        None where the file ends in a record cut off or in zeros (``left_out`` says so)."""
+        None where the file ends in a record cut off (but for a chunk's data) or in zeros
+        (``left_out`` says so)."""
         self._f.seek(pos)
         head = self._f.read(8)
         if head == bytes(8):
@@ -285,9 +281,12 @@ class Walk:
         header = head[4:] + self._f.read(header_length)
         (data_length,) = _U32.unpack_from(header, header_length)
         data_pos = pos + 8 + header_length
-        if data_pos + data_length > self._size:
+        fields = _fields(header, 0, header_length, self._path, what)
+        # A chunk the end of the file cuts off (a copy cut short) is read as far as its
+        # records are whole, like the one a recorder left open.
+        if data_pos + data_length > self._size and fields.get(b'op') != bytes([OP_CHUNK]):
             return self._tail(pos, 'cut')
-        return _fields(header, 0, header_length, self._path, what), data_pos, data_length
+        return fields, data_pos, data_length
 
     def __iter__(self) -> Iterator[Union[Connection, Message]]:
         path, pos = self._path, self._first
@@ -307,7 +306,11 @@ class Walk:
                 self.compression = self.compression or compression
                 chunk_size = _field(fields, b'size', '<I', path, what)
                 if chunk_size == 0 and data_length == 0:
-                    yield from self._open_chunk(pos, data_pos, compression)
+                    yield from self._open_chunk(pos, data_pos, compression, 'left open')
+                    return
+                if data_pos + data_length > self._size:
+                    yield from self._open_chunk(pos, data_pos, compression,
+                                                'that the end of the file cuts off')
                     return
                 yield from self._closed_chunk(pos, data_pos, data_length, chunk_size,
                                               compression)
@@ -343,8 +346,9 @@ class Walk:
             raise damaged(path, 'the record %s %s' % (where(records.end), (
                 'is zeros' if records.stop == 'zeros' else 'runs past the end of its chunk')))
 
-    def _open_chunk(self, pos, data_pos, compression):
-        """The chunk the recorder left open: its records, or stream, run to the end of the file."""
+    def _open_chunk(self, pos, data_pos, compression, how):
+        """A chunk ``how`` (left open by the recorder, or cut off by the end of the file):
+        its records, or stream, run to the end of the file."""
         pieces, report = self._file_pieces(data_pos, self._size), [None]
         if compression != 'none':
             pieces = _decompressed(pieces, compression, report)
@@ -357,9 +361,9 @@ class Walk:
         if compression == 'none':
             self._tail(data_pos + records.end, records.stop)
         elif report[0] != 'end' or records.stop is not None:
-            self.left_out = ('what did not decompress of the %s chunk left open at byte %d (its '
-                             '%d bytes to the end of the file gave %d messages)'
-                             % (compression, pos, self._size - data_pos, messages))
+            self.left_out = ('what did not decompress of the %s chunk %s at byte %d (its %d '
+                             'bytes to the end of the file gave %d messages)'
+                             % (compression, how, pos, self._size - data_pos, messages))
 
 
 def _where(compression: str, pos: int, data_pos: int) -> Callable[[int], str]:

@@ -100,16 +100,18 @@ def test_a_record_cut_off_by_the_end_of_the_file_is_left_out(tmp_path):
                          'the file cuts off' % (cut - last.pos, last.pos))
 
 
-def test_a_closed_chunk_cut_off_is_left_out_from_its_start(tmp_path):
-    """A chunk whose header says it is complete but which the file does not hold."""
+def test_a_closed_compressed_chunk_cut_off_gives_what_of_it_decompresses(tmp_path):
+    """A chunk whose header says it is complete but which the file does not hold: read as
+    far as it decompresses, which for an lz4 block cut short is nothing."""
     path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), 'lz4')
     chunk = layout.chunks[2]
     cut = chunk.data_pos + 100
     line, recovered = recover(tmp_path, bytes(surgery.drop_index(buf, layout)[:cut]))
     kept = [m for m in unindexed.rosbag_messages(path) if m.end <= chunk.pos]
     same_messages(recovered, kept)
-    assert line.endswith('left out the last %d bytes, from byte %d, a record that the end of '
-                         'the file cuts off' % (cut - chunk.pos, chunk.pos))
+    assert line.endswith('left out what did not decompress of the lz4 chunk that the end of '
+                         'the file cuts off at byte %d (its 100 bytes to the end of the file '
+                         'gave 0 messages)' % chunk.pos), line
 
 
 def test_zeros_where_the_file_system_wrote_no_data_end_the_recording(tmp_path):
@@ -298,6 +300,36 @@ def test_a_bag_with_an_index_is_refused(tmp_path):
         '%s has an index (from byte %d): rosbag reads it as it is'
         % (path, surgery.layout(path).index_pos))
     assert not (tmp_path / 'x.bag').exists()
+
+
+def test_a_bag_whose_index_rosbag_cannot_read_is_recovered_whole(tmp_path):
+    """An index_pos that points past the index: rosbag finds no index; the records are all
+    there, and all come back, as rosbag reads them from the bag before the damage."""
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    original = unindexed.rosbag_messages(path)
+    damaged_index = bytearray(buf)
+    surgery.put_u64(damaged_index, layout.file_header.field(b'index_pos').value_pos,
+                    layout.index_pos + 7)
+    line, recovered = recover(tmp_path, bytes(damaged_index))
+    same_messages(recovered, original)
+    assert line.endswith('left out nothing (every record in it is complete)'), line
+
+
+@pytest.mark.parametrize('compression', ['none', 'bz2'])
+def test_a_copy_cut_short_keeps_every_message_before_the_cut(tmp_path, compression):
+    """A file cut inside a chunk: the chunks before it and, when uncompressed, that chunk's
+    records up to the cut, as rosbag reads them from the whole bag."""
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
+    original = unindexed.rosbag_messages(path)
+    cut_at = layout.chunks[3].data_pos + layout.chunks[3].data_length // 2
+    line, recovered = recover(tmp_path, bytes(buf[:cut_at]))
+    if compression == 'none':
+        kept = [message for message in original if message.end <= cut_at]
+    else:  # a compressed chunk decompresses as a whole, or gives nothing
+        kept = [message for message in original if message.end <= layout.chunks[3].pos]
+    assert 0 < len(kept) < len(original)
+    same_messages(recovered, kept)
+    assert ' left out ' in line and 'left out nothing' not in line, line
 
 
 @pytest.mark.parametrize('data, text', [
