@@ -1,7 +1,7 @@
 # The bag readers' fuzz test: damaged bags (bits flipped, bytes overwritten, truncated, runs
 # zeroed, record lengths overwritten, runs duplicated; plain, bz2 and lz4 chunks, unindexed
 # and left open by a killed recorder; fixed seeds) through process_turtle_chase.py, and the
-# bags without an index through bag_recover.py.
+# bags, with an index and without, through bag_recover.py.
 # make test runs a sample of it (test/unit/package/test_bag_fuzz.py).
 .PHONY: fuzz
 FUZZ_COUNT ?= 1000

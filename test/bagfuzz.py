@@ -34,7 +34,7 @@ rosbag's own warnings on stderr (a definition that does not match its md5sum) ar
 beside the script's lines. No damaged bag may take the process over 1 GB of memory: the
 peak of the process (the runs in it) and of the script's own runs is printed and checked.
 
-Then --recover-count damaged bags of the two bases without an index go through
+Then --recover-count damaged bags of every base go through
 bag_recover.py (test/lab3_testing/recovery_fuzz.py says how its runs end).
 
 Prints the counts; exits 1 if any run failed.
@@ -330,7 +330,7 @@ def main(argv=None) -> int:
                         help='further runs through the script itself')
     parser.add_argument('--timeout', type=float, default=30.0, help='seconds per run')
     parser.add_argument('--recover-count', type=int, default=1000,
-                        help='runs of bag_recover.py on damaged bags without an index')
+                        help='runs of bag_recover.py on damaged bags')
     parser.add_argument('--keep', default=None,
                         help='work in this directory and keep it (failed runs stay anyway)')
     parser.add_argument('--json', default=None, metavar='FILE',

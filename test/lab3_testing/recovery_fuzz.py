@@ -1,9 +1,11 @@
-"""The fuzz of bag_recover.py: damaged recordings left without an index.
+"""The fuzz of bag_recover.py: damaged recordings, with an index and without.
 
-test/bagfuzz.py's damages (``damage``, ``KINDS``) applied to its bases that have no index
-('unindexed': a killed Python writer; 'left open': a killed ``rosbag record`` with its last
-chunk open), each run through bag_recover.py's main() in this process with a deadline. A
-run ends one of these ways:
+test/bagfuzz.py's damages (``damage``, ``KINDS``) applied to its bases: those without an
+index ('unindexed': a killed Python writer; 'left open': a killed ``rosbag record`` with its
+last chunk open), and the indexed ones, whose damage may leave an index rosbag cannot read
+(a file cut short, a damaged index: the commands send such a bag to bag_recover.py too).
+Each runs through bag_recover.py's main() in this process with a deadline. A run ends one
+of these ways:
 
 - recovered: exit 0, nothing on stderr, one line on stdout, the input unchanged and beside
   it only the recovered bag, which rosbag opens and reads whole (every message, raw) with
@@ -23,7 +25,6 @@ from typing import Callable, List, NamedTuple, Optional
 
 from lab3_testing import bagsurgery as surgery
 
-BASES = ('unindexed', 'left open')
 OUTCOMES = ('recovered', 'refused', 'traceback', 'timeout', 'unclear', 'leftover', 'memory')
 FAILURES = OUTCOMES[2:]
 MOST_MEMORY_KIB = 1024 * 1024
@@ -111,7 +112,7 @@ def fuzz(make_bases: Callable, damage: Callable, kinds, count: int, first_seed: 
     os.makedirs(work, exist_ok=True)
     results: List[Result] = []
     try:
-        bases = [base for base in make_bases(work) if base.name in BASES]
+        bases = make_bases(work)
         import bag_recover  # scripts/ is on the path: test/conftest.py, make fuzz
         for seed in range(first_seed, first_seed + count):
             base = bases[seed % len(bases)]
@@ -128,8 +129,9 @@ def summary(results: List[Result], timeout: float, kinds) -> List[str]:
     if not results:
         return []
     counts = {outcome: sum(r.outcome == outcome for r in results) for outcome in OUTCOMES}
-    lines = ['bag_recover.py fuzz: %d damaged recordings without an index (seeds %d-%d; bases: '
-             '%s)' % (len(results), results[0].seed, results[-1].seed, ', '.join(BASES)),
+    lines = ['bag_recover.py fuzz: %d damaged recordings (seeds %d-%d; bases: %s)'
+             % (len(results), results[0].seed, results[-1].seed,
+                ', '.join(sorted({result.base for result in results}))),
              '  recovered, rosbag reads it whole %5d' % counts['recovered'],
              '  refused with one clear line     %5d' % counts['refused'],
              '  tracebacks                      %5d' % counts['traceback'],

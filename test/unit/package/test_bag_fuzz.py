@@ -2,8 +2,8 @@
 
 The runs are test/bagfuzz.py's first seeds, so every base bag (none, bz2, lz4, without an
 index, left open by a killed recorder, the real recording when present) meets every kind
-of damage; two more go through the script as a user runs it. Then the two bases without an
-index, damaged the same ways, go through bag_recover.py. The sample runs in a fresh
+of damage; two more go through the script as a user runs it. Then the same bases, damaged
+the same ways, go through bag_recover.py. The sample runs in a fresh
 interpreter, as make fuzz does, so that its peak memory is its own.
 """
 import json
@@ -16,7 +16,7 @@ import bagfuzz
 from lab3_testing.paths import REPO
 
 SAMPLE = 144  # four runs of each (base, kind) pair with six bases
-RECOVER_SAMPLE = 48  # four runs of each (base, kind) pair with the two bases without an index
+RECOVER_SAMPLE = 48  # every (base, kind) pair, with six bases
 
 
 def test_a_sample_of_damaged_bags_ends_well(tmp_path):
@@ -46,7 +46,8 @@ def test_a_sample_of_damaged_bags_ends_well(tmp_path):
     assert len(recovered) == RECOVER_SAMPLE
     outcomes = [result.outcome for result in recovered]
     assert outcomes.count('recovered') >= 5 and outcomes.count('refused') >= 20
-    assert len({(r.base, r.kind) for r in recovered}) == 2 * len(bagfuzz.KINDS)
+    assert len({(r.base, r.kind) for r in recovered}) == len(
+        {r.base for r in recovered}) * len(bagfuzz.KINDS)
 
 
 def test_the_fuzz_classifies_a_traceback_and_a_leftover(tmp_path):
