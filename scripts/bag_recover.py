@@ -26,16 +26,17 @@ ACTIVE = '.active'
 
 
 def choose_output(bag: str, output) -> str:
-    """The bag to write: ``output``, or ``bag`` without ``.active``; never ``bag`` itself.
+    """The bag to write: ``output``, else ``bag`` without ``.active`` (``NAME.bag.active``
+    gives ``NAME.bag``), or ``NAME_recovered.bag`` for any other name; never ``bag`` itself.
 
     Raises:
         Lab3Error: the output would be the input, or the default output exists already.
     """
     if output is None:
-        if not bag.endswith(ACTIVE):
-            raise Lab3Error('%s does not end in %s, so the recovered bag would replace it: '
-                            'name the output with -o OUT.bag' % (bag, ACTIVE))
-        output = bag[:-len(ACTIVE)]
+        if bag.endswith(ACTIVE):
+            output = bag[:-len(ACTIVE)]
+        else:
+            output = (bag[:-len('.bag')] if bag.endswith('.bag') else bag) + '_recovered.bag'
         if os.path.lexists(output):
             raise Lab3Error('%s exists already; name another output with -o OUT.bag (or move '
                             'it away)' % output)
@@ -52,7 +53,8 @@ def main(argv=None) -> int:
                                'an index (NAME.bag.active) into an ordinary bag.')
     parser.add_argument('bag', help='the recording left without an index (NAME.bag.active)')
     parser.add_argument('-o', '--output', default=None,
-                        help='the bag to write (default: the input without .active)')
+                        help='the bag to write (default: the input without .active, or '
+                             'NAME_recovered.bag for a NAME.bag)')
     args = parser.parse_args(argv)
     try:
         bag_recovery.check_recoverable(args.bag)

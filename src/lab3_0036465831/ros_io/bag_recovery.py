@@ -21,7 +21,7 @@ import bz2
 import contextlib
 import os
 import struct
-from typing import Callable, Dict, Iterable, Iterator, NamedTuple, Optional, Union
+from typing import Callable, Dict, Iterable, Iterator, NamedTuple, Optional, Tuple, Union
 
 import genpy
 import rosbag
@@ -45,14 +45,9 @@ Message = NamedTuple('Message', [('conn', int), ('secs', int), ('nsecs', int),
                                  ('data', bytes), ('pos', str)])
 
 
-class Recovered(NamedTuple):
-    """What :func:`recover` wrote, and what of the file it left out, in words (or None)."""
-
-    messages: int
-    topics: int
-    first_ns: int
-    last_ns: int
-    left_out: Optional[str]
+#: What :func:`recover` wrote, and what of the file it left out, in words (or None).
+Recovered = NamedTuple('Recovered', [('messages', int), ('topics', int), ('first_ns', int),
+                                     ('last_ns', int), ('left_out', Optional[str])])
 
 
 def damaged(path: str, text: str) -> Lab3Error:
@@ -94,8 +89,9 @@ def _field(fields: dict, name: bytes, layout: str, path: str, what: str):
     return values if len(values) > 1 else values[0]
 
 
-def check_recoverable(path: str) -> int:
-    """Check that ``path`` is a bag left without an index; return where its records start.
+def check_recoverable(path: str) -> Tuple[int, int]:
+    """Check that ``path`` is a bag left without an index; return where its records start,
+    and where its index does (0 for none: a damaged one is not read).
 
     Raises:
         Lab3Error: missing, a directory, unreadable, empty, not a version 2.0 bag, one
@@ -132,7 +128,7 @@ def check_recoverable(path: str) -> int:
     if index_pos != 0 and _rosbag_reads(path):
         raise Lab3Error('%s has an index (from byte %d): rosbag reads it as it is'
                         % (path, index_pos))
-    return start + 8 + length + _U32.unpack_from(head, start + 4 + length)[0]
+    return start + 8 + length + _U32.unpack_from(head, start + 4 + length)[0], index_pos
 
 
 def _rosbag_reads(path: str) -> bool:
@@ -244,8 +240,8 @@ class Walk:
     says what of the file was not read (None: nothing), ``compression`` is its first chunk's.
     """
 
-    def __init__(self, f, path: str, first: int) -> None:
-        self._f, self._path, self._first = f, path, first
+    def __init__(self, f, path: str, first: int, index_pos: int = 0) -> None:
+        self._f, self._path, self._first, self._index_pos = f, path, first, index_pos
         self._size = os.fstat(f.fileno()).st_size
         self.left_out: Optional[str] = None
         self.compression: Optional[str] = None
@@ -290,7 +286,8 @@ class Walk:
 
     def __iter__(self) -> Iterator[Union[Connection, Message]]:
         path, pos = self._path, self._first
-        while pos < self._size:
+        # Where the index starts, only the index follows: no chunk is read past it.
+        while pos < self._size and pos != self._index_pos:
             record = self._header(pos)
             if record is None:
                 return
@@ -321,7 +318,8 @@ class Walk:
                 raise damaged(path, '%s is of op %d, not a record that follows the file header'
                               % (what, op))
             pos = data_pos + data_length
-        self._tail(pos, None)
+        if pos != self._index_pos:  # the index itself holds no message
+            self._tail(pos, None)
 
     def _closed_chunk(self, pos, data_pos, data_length, chunk_size, compression):
         path = self._path
@@ -424,10 +422,10 @@ def recover(path: str, output: str) -> Recovered:
         Lab3Error: what :func:`check_recoverable` refuses, a damaged complete record (what
             and where), no complete message, or ``output`` cannot be written.
     """
-    first = check_recoverable(path)
+    first, index_pos = check_recoverable(path)
     connections: Dict[int, Connection] = {}
     with open(path, 'rb') as f, contextlib.ExitStack() as output_file:
-        walk = Walk(f, path, first)
+        walk = Walk(f, path, first, index_pos)
         writer = None
         for item in walk:
             if isinstance(item, Connection):

@@ -315,6 +315,18 @@ def test_a_bag_whose_index_rosbag_cannot_read_is_recovered_whole(tmp_path):
     assert line.endswith('left out nothing (every record in it is complete)'), line
 
 
+def test_damaged_index_records_are_not_read(tmp_path):
+    """Bytes of the index garbled, its start intact: the chunks before it are all there."""
+    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+    original = unindexed.rosbag_messages(path)
+    garbled = bytearray(buf)
+    for offset in range(layout.index_pos, len(garbled), 97):
+        garbled[offset] ^= 0x5A
+    line, recovered = recover(tmp_path, bytes(garbled))
+    same_messages(recovered, original)
+    assert line.endswith('left out nothing (every record in it is complete)'), line
+
+
 @pytest.mark.parametrize('compression', ['none', 'bz2'])
 def test_a_copy_cut_short_keeps_every_message_before_the_cut(tmp_path, compression):
     """A file cut inside a chunk: the chunks before it and, when uncompressed, that chunk's
@@ -355,8 +367,12 @@ def test_the_input_is_never_replaced_nor_an_existing_bag_by_default(tmp_path):
     path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
     data = bytes(surgery.drop_index(buf, layout))
     plain = lone(tmp_path, data, 'rec.bag')
-    assert refusal([plain]) == ('%s does not end in .active, so the recovered bag would '
-                                'replace it: name the output with -o OUT.bag' % plain)
+    recovered = plain[:-len('.bag')] + '_recovered.bag'
+    assert run([plain]).status == 0  # a name without .active: NAME_recovered.bag beside it
+    assert len(unindexed.rosbag_messages(recovered)) == len(unindexed.rosbag_messages(path))
+    assert refusal([plain]) == ('%s exists already; name another output with -o OUT.bag '
+                                '(or move it away)' % recovered)
+    os.remove(recovered)
     assert refusal([plain, '-o', plain]).startswith('the output %s is the input' % plain)
     active = plain + '.active'
     with open(active, 'wb') as f:
