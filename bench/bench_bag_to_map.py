@@ -26,6 +26,8 @@ import time
 import rosbag
 
 from lab3_0036465831.arguments import whole_number
+from lab3_0036465831.errors import Lab3Error
+from lab3_0036465831.ros_io import bagio
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
@@ -56,11 +58,11 @@ def measure(command):
 def scan_topic(bag_path):
     """The bag's only LaserScan topic (what bag_to_map.py maps by default), by rosbag alone."""
     try:
-        with rosbag.Bag(bag_path) as bag:
+        with bagio.reading_errors(bag_path), rosbag.Bag(bag_path) as bag:
             topics = [name for name, topic in bag.get_type_and_topic_info().topics.items()
                       if topic.msg_type == 'sensor_msgs/LaserScan']
-    except rosbag.ROSBagException as err:
-        raise SystemExit('rosbag cannot read %s: %s' % (bag_path, err)) from None
+    except Lab3Error as err:
+        raise SystemExit('bench_bag_to_map.py: error: %s' % err) from None
     if len(topics) != 1:
         raise SystemExit('%s has %d LaserScan topics; the benchmark needs a bag with one'
                          % (bag_path, len(topics)))

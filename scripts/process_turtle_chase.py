@@ -40,35 +40,36 @@ def process_turtle_chase(bag_path: str, target_topic: str, tracker: chase.ChaseT
         Lab3Error: bad input; no processed bag is left behind then.
     """
     output_path = chase.processed_bag_path(bag_path)
-    chaser_position = chase.PoseReader(CHASER_POSE_TOPIC, one_type=True)
-    target_position = chase.PoseReader(target_topic)
+    chaser_position = chase.PoseReader(bag_path, CHASER_POSE_TOPIC, one_type=True)
+    target_position = chase.PoseReader(bag_path, target_topic)
     written = 0
-    # A damaged bag is one Lab3Error; the output is written under a temporary name and
-    # renamed only when complete.
-    with atomic_output(output_path) as tmp_path, bagio.reading_errors(bag_path), \
-            rosbag.Bag(bag_path) as in_bag, rosbag.Bag(tmp_path, 'w') as out_bag:
-        chaser_topic = bagio.bag_spelling(in_bag, CHASER_POSE_TOPIC)
-        if in_bag.get_message_count(chaser_topic) == 0:
-            raise Lab3Error('%s has no %s messages (the chaser turtle pose); topics in it: %s'
-                            % (bag_path, CHASER_POSE_TOPIC, bagio.topics_text(in_bag)))
-        bag_target_topic = bagio.bag_spelling(in_bag, target_topic)
-        if in_bag.get_message_count(bag_target_topic) == 0:
-            warn('topic %s is not in %s, so every distance_to_target is -1; topics in it: %s'
-                 % (target_topic, bag_path, bagio.topics_text(in_bag)))
-        for topic, message, t in in_bag.read_messages(topics=[chaser_topic, bag_target_topic]):
-            if topic == chaser_topic:
-                x, y = chaser_position(message)
-                travelled, to_target = tracker.add_chaser(x, y, t.to_nsec())
-                status = ChaserStatus()
-                status.distance_travelled = travelled
-                status.distance_to_target = to_target
-                # Task 1 v): the status carries the pose's own record time.
-                out_bag.write(OUTPUT_POSE_TOPIC, message, t)
-                out_bag.write(OUTPUT_STATUS_TOPIC, status, t)
-                written += 2
-            # A chaser pose on the target topic too is the target after its own status.
-            if topic == bag_target_topic:
-                tracker.add_target(*target_position(message))
+    # A bag rosbag cannot read is one Lab3Error; the processed bag is written under a
+    # temporary name and renamed only when complete.
+    with bagio.reading_errors(bag_path), atomic_output(output_path) as tmp_path:
+        with rosbag.Bag(bag_path) as in_bag, rosbag.Bag(tmp_path, 'w') as out_bag:
+            chaser_topics = bagio.topic_names(in_bag, CHASER_POSE_TOPIC)
+            if in_bag.get_message_count(chaser_topics) == 0:
+                raise Lab3Error('%s has no %s messages (the chaser turtle pose); topics in it: '
+                                '%s' % (bag_path, CHASER_POSE_TOPIC, bagio.topics_text(in_bag)))
+            target_topics = bagio.topic_names(in_bag, target_topic)
+            if in_bag.get_message_count(target_topics) == 0:
+                warn('topic %s is not in %s, so every distance_to_target is -1; topics in it: '
+                     '%s' % (target_topic, bag_path, bagio.topics_text(in_bag)))
+            for topic, message, t in in_bag.read_messages(topics=chaser_topics + target_topics):
+                if topic in chaser_topics:
+                    x, y = chaser_position(message)
+                    travelled, to_target = tracker.add_chaser(x, y, t.to_nsec())
+                    status = ChaserStatus()
+                    status.distance_travelled = travelled
+                    status.distance_to_target = to_target
+                    # Task 1 v): the status carries the pose's own record time.
+                    out_bag.write(OUTPUT_POSE_TOPIC, message, t)
+                    out_bag.write(OUTPUT_STATUS_TOPIC, status, t)
+                    written += 2
+                # When the target topic is the chaser's own, each pose is also the target
+                # of the poses after it.
+                if topic in target_topics:
+                    tracker.add_target(*target_position(message))
     return written, output_path
 
 

@@ -184,6 +184,8 @@ class StageSim:
     def wait_for_the_driver(self):
         """In lockstep: wait until the next step's turn; False when shutting down."""
         while not rospy.is_shutdown():
+            rospy.loginfo_throttle(10.0, 'stage_sim.py: in lockstep (~lockstep), each step '
+                                   'waits for the driver\'s answer on lockstep_ack')
             if self.lockstep.wait_turn(1.0):
                 # The driver's ready answer says its /clock subscription is connected; the
                 # publisher's side counts it a moment later, and the first /clock must not

@@ -154,7 +154,7 @@ skip_noetic=""
 [ "${LAB3_SKIP_NOETIC:-}" != 1 ] || skip_noetic=1
 # The stages that run alongside the rostests, one after the other, in the background.
 alongside=()
-if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" rostest "* ]]; then
+if [ "${LAB3_SERIAL:-0}" != 1 ] && [[ " $stages " == *" rostest "* ]]; then
   for stage in unit noetic; do
     [ "$stage" = noetic ] && [ -n "$skip_noetic" ] && continue
     [[ " $stages " == *" $stage "* ]] && alongside+=("$stage")
@@ -162,6 +162,19 @@ if [ -z "${LAB3_SERIAL:-}" ] && [[ " $stages " == *" rostest "* ]]; then
 fi
 background_pid=""
 rostests_done=""
+tree_of() {  # tree_of PID: that process and everything under it, parents first
+  local child
+  echo "$1"
+  for child in $(pgrep -P "$1"); do tree_of "$child"; done
+}
+kill_tree() {  # kill_tree PID: stop the whole tree at once (a parent stopped alone starts more)
+  # shellcheck disable=SC2046
+  kill -TERM $(tree_of "$1") 2>/dev/null
+}
+# Ctrl-C or a kill stops the background lane too: started with '&' by this non-interactive
+# shell, it ignores SIGINT and would go on taking suites from the queue.
+trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 130' INT
+trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 143' TERM
 start_background() {  # each stage's output and status go to files; finish_background reports
   [ "${#alongside[@]}" -gt 0 ] && [ -z "$background_pid" ] || return 0
   echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"

@@ -23,7 +23,8 @@ def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
 
     Raises:
         Lab3Error: the folder does not exist, ``path`` is a directory, or the file cannot be
-            written or renamed (the OSError's reason in one line).
+            written or renamed (the OSError's reason in one line; an OSError without an
+            errno, which no file system raises, passes unchanged).
     """
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
@@ -47,6 +48,8 @@ def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
         os.chmod(tmp_path, mode)
         os.replace(tmp_path, path)
     except OSError as err:
+        if err.errno is None:  # not the file system's: a decompressor's, the block's own
+            raise
         raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
     finally:
         if os.path.exists(tmp_path):

@@ -6,7 +6,6 @@ prints and writes is compared with the same command run by the machine's own Pyt
 (Debian 12's, /usr/bin/python3). A command that needs a compiled ROS module the lane lacks
 is skipped, saying which (lab3_testing.compiled_ros).
 """
-import math
 import os
 import shutil
 import subprocess
@@ -74,23 +73,13 @@ def test_the_lane_runs_noetic_s_python_and_libraries():
             __import__(name)
 
 
-def _statuses(path):
-    with rosbag.Bag(path) as bag:
-        return [(topic, t, message) for topic, message, t in bag.read_messages()]
-
-
 def _assert_same_bags(ours, theirs):
-    """The same messages at the same times; distances may differ in their last bit."""
-    ours, theirs = _statuses(ours), _statuses(theirs)
-    assert [(topic, t) for topic, t, _ in ours] == [(topic, t) for topic, t, _ in theirs]
-    assert len(ours) > 1000
-    for (topic, _, mine), (_, _, other) in zip(ours, theirs):
-        for field in mine.__slots__:
-            a, b = getattr(mine, field), getattr(other, field)
-            if isinstance(a, float):
-                assert math.isclose(a, b, rel_tol=1e-15, abs_tol=1e-15), (topic, field)
-            else:
-                assert a == b, (topic, field)
+    """The same bytes of the same messages at the same times (the distances too: they are
+    written out so that Python 3.8 and 3.11 round them alike)."""
+    with open(ours, 'rb') as mine, open(theirs, 'rb') as other:
+        assert mine.read() == other.read()
+    with rosbag.Bag(ours) as bag:
+        assert bag.get_message_count() > 1000
 
 
 @pytest.mark.parametrize('plot', [None, 'chase.png', 'chase.svg'])
@@ -132,6 +121,50 @@ def test_the_answer_sheet(tmp_path):
     (_, here), (_, there) = _both(tmp_path, command)
     with open(str(here / 'answers.md')) as mine, open(str(there / 'answers.md')) as other:
         assert mine.read() == other.read()
+
+
+_MAP_OF_THE_FER_BAG = """
+import sys
+import numpy as np
+from lab3_0036465831.ros_io import bag_map
+made = bag_map.map_from_bag(sys.argv[1])
+np.savez(sys.argv[2], values=made.values, info=np.array(made.info, dtype=float),
+         trajectory=made.trajectory)
+"""
+_WRITE_THE_GRID = """
+import sys
+import numpy as np
+from lab3_0036465831.core.occupancy_grid import GridInfo
+from lab3_0036465831.reporting import grid_files
+saved = np.load(sys.argv[1])
+resolution, x0, y0, rows, cols = saved['info']
+info = GridInfo(float(resolution), float(x0), float(y0), int(rows), int(cols))
+grid_files.write_map_files('grid', saved['values'], info, saved['trajectory'])
+"""
+
+
+def test_the_grid_writer_writes_the_same_files(tmp_path):
+    """The FER bag's map, made on the machine's Python (bag_to_map needs tf2), written as
+    PGM, YAML and PNG by the grid writer on this lane's numpy, Pillow and PyYAML: the same
+    bytes as on the machine's, and the same picture (each Pillow compresses its own way, and
+    Pillow 8 changed how an ellipse is drawn: the start marker's rim may differ)."""
+    import numpy as np
+    from PIL import Image
+    from lab3_0036465831.reporting.grid_files import _START_COLOUR
+    saved = str(tmp_path / 'fer_map.npz')
+    _run([MACHINE_PYTHON, '-c', _MAP_OF_THE_FER_BAG, fer_bag(), saved], tmp_path)
+    (_, here), (_, there) = _both(tmp_path, ['-c', _WRITE_THE_GRID, saved])
+    for name in ('grid.pgm', 'grid.yaml'):
+        with open(str(here / name), 'rb') as mine, open(str(there / name), 'rb') as other:
+            assert mine.read() == other.read(), name
+    mine, other = (np.asarray(Image.open(str(folder / 'grid.png')).convert('RGB'))
+                   for folder in (here, there))
+    assert mine.shape == other.shape
+    differ = np.any(mine != other, axis=2)
+    # Beyond compression, only a few pixels at the rim of the start marker.
+    assert differ.sum() <= 64, differ.sum()
+    rim = np.all(mine == _START_COLOUR, axis=2) | np.all(other == _START_COLOUR, axis=2)
+    assert np.all(rim[differ])
 
 
 def test_the_grid_from_a_bag(tmp_path):

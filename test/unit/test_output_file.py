@@ -1,4 +1,5 @@
 """output_file.atomic_output: a file is written whole under a temporary name, or not at all."""
+import errno
 import os
 import stat
 
@@ -59,3 +60,15 @@ def test_a_missing_folder_or_a_directory_in_the_way_is_one_clear_error(tmp_path)
         with atomic_output(str(tmp_path / 'out.txt')):
             pass
     assert os.listdir(str(tmp_path)) == ['out.txt']
+
+
+def test_an_oserror_that_no_file_system_raises_is_the_blocks_own(tmp_path):
+    """bz2's "Invalid data stream" (no errno) while the block reads is not a write error."""
+    with pytest.raises(OSError, match='Invalid data stream') as raised:
+        with atomic_output(str(tmp_path / 'out.txt')):
+            raise OSError('Invalid data stream')
+    assert not isinstance(raised.value, Lab3Error)
+    with pytest.raises(Lab3Error, match='cannot write .*out.txt: No space left on device'):
+        with atomic_output(str(tmp_path / 'out.txt')):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert os.listdir(str(tmp_path)) == []

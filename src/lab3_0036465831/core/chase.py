@@ -5,6 +5,8 @@ genpy messages and plain numbers in, numbers out; no rospy, no bag I/O.
 import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
+import genpy
+
 from lab3_0036465831.errors import Lab3Error
 
 #: turtlesim's world: a 500-pixel canvas at 45 pixels per unit, (500 - 1) / 45 wide.
@@ -12,44 +14,52 @@ TURTLESIM_WORLD_SIZE = 499.0 / 45.0
 #: Fields that lead from a message to the one holding ``x`` and ``y``: PoseStamped.pose,
 #: Odometry.pose.pose, Pose.position, PointStamped.point.
 _POSE_FIELDS = ('pose', 'position', 'point')
+_NUMBERS = {'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32',
+            'int64', 'uint64'}
 
 
 class PoseReader:
-    """Read the planar position (x, y) of the pose messages on one topic.
+    """Read the planar position (x, y) of the pose messages on one topic of a bag.
 
-    A message has a position when it has fields ``x`` and ``y`` (turtlesim/Pose,
+    A message has a position when it has numeric fields ``x`` and ``y`` (turtlesim/Pose,
     geometry_msgs/Point, Pose2D), or holds such a message under ``pose``, ``position`` or
     ``point`` (geometry_msgs/Pose, PoseStamped, PointStamped, nav_msgs/Odometry).
     """
 
-    def __init__(self, topic: str, one_type: bool = False) -> None:
+    def __init__(self, bag: str, topic: str, one_type: bool = False) -> None:
         """Read the messages of ``topic``; with ``one_type``, refuse a second message type."""
-        self._topic = topic
-        self._one_type = one_type
-        self._paths: Dict[str, List[str]] = {}  # message type -> the fields to x and y
+        self._bag, self._topic, self._one_type = bag, topic, one_type
+        self._paths: Dict[tuple, List[str]] = {}  # (type, md5sum) -> the fields to x and y
 
     def __call__(self, message) -> Tuple[float, float]:
         """Return the message's (x, y).
 
         Raises:
-            Lab3Error: the message type has no position, or is a second type on a topic
-                that may carry one type only.
+            Lab3Error: the message type has no position, its definition in the bag did not
+                parse, or it is a second type on a topic that may carry one type only.
         """
-        path = self._paths.get(message._type)
+        key = (message._type, message._md5sum)
+        path = self._paths.get(key)
         if path is None:
-            path = self._paths[message._type] = self._position_path(message)
+            path = self._paths[key] = self._position_path(message)
         for field in path:
             message = getattr(message, field)
         return float(message.x), float(message.y)
 
     def _position_path(self, message) -> List[str]:
         if self._one_type and self._paths:
-            raise Lab3Error('%s carries several message types: %s' % (
-                self._topic, ', '.join(sorted(set(self._paths) | {message._type}))))
+            raise Lab3Error('%s carries several message types on %s: %s' % (
+                self._bag, self._topic, ', '.join(sorted({t for t, _ in self._paths}
+                                                         | {message._type}))))
+        if not message.__slots__:  # rosbag's stand-in for a definition it could not parse
+            raise Lab3Error('%s: the definition of %s on %s in the bag does not parse'
+                            % (self._bag, message._type, self._topic))
         path: List[str] = []
         inner = message
-        while not {'x', 'y'} <= set(getattr(inner, '__slots__', ())):
-            field = next((name for name in _POSE_FIELDS if name in inner.__slots__), None)
+        while not all(dict(zip(inner.__slots__, inner._slot_types)).get(name) in _NUMBERS
+                      for name in ('x', 'y')):
+            field = next((name for name in _POSE_FIELDS
+                          if isinstance(getattr(inner, name, None), genpy.Message)), None)
             if field is None:
                 raise Lab3Error('topic %s carries %s, which has no x and y position (nor a '
                                 'pose with one)' % (self._topic, message._type))

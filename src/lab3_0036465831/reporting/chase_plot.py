@@ -37,9 +37,7 @@ class _Decimated:
     """Rows taken in order, at most ``limit`` kept, evenly spaced, the last one kept."""
 
     def __init__(self, limit: int) -> None:
-        self._limit = max(2, limit)
-        self._stride = 1
-        self._seen = 0
+        self._limit, self._stride, self._seen = max(2, limit), 1, 0
         self._rows: List[tuple] = []
         self._last: Optional[tuple] = None
 
@@ -53,10 +51,9 @@ class _Decimated:
         self._last = row
 
     def array(self, width: int) -> np.ndarray:
-        rows = list(self._rows)
-        if self._last is not None and (not rows or rows[-1] is not self._last):
-            rows.append(self._last)
-        return np.array(rows, dtype=float).reshape(-1, width)
+        rows = self._rows[:-1] if self._rows and self._rows[-1] is self._last else self._rows
+        return np.array(rows + [self._last] * (self._last is not None),
+                        dtype=float).reshape(-1, width)
 
 
 class ChaseSeries(NamedTuple):

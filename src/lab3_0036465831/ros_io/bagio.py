@@ -15,6 +15,7 @@ A script that opens ``rosbag.Bag`` itself reads under ``with bagio.reading_error
 """
 import contextlib
 import os
+import traceback
 from typing import Iterator, List
 
 import genpy
@@ -69,15 +70,12 @@ def open_bag(path: str) -> Iterator[rosbag.Bag]:
 def _raised_reading(err: BaseException) -> bool:
     """Tell whether ``err`` was raised inside rosbag while it read (not while it wrote)."""
     inside = False
-    trace = err.__traceback__
-    while trace is not None:
-        frame = trace.tb_frame
+    for frame, _ in traceback.walk_tb(err.__traceback__):
         owner = frame.f_locals.get('self')
         if isinstance(owner, rosbag.Bag) and getattr(owner, 'mode', None) in ('w', 'a'):
             return False
         module = frame.f_globals.get('__name__') or ''
         inside = inside or module.split('.')[0] in _READING_MODULES
-        trace = trace.tb_next
     return inside
 
 
@@ -90,8 +88,6 @@ def _reason(err: BaseException) -> str:
     text = text.splitlines()[0] if text else ''
     if isinstance(err, genpy.DeserializationError):
         return 'a message does not deserialize: %s' % text
-    if isinstance(err, MemoryError):
-        return 'out of memory'
     if isinstance(err, rosbag.ROSBagException) and text:
         return text
     return '%s: %s' % (type(err).__name__, text) if text else type(err).__name__
@@ -102,10 +98,10 @@ def bag_topics(bag: rosbag.Bag) -> List[str]:
     return sorted(bag.get_type_and_topic_info().topics)
 
 
-def bag_spelling(bag: rosbag.Bag, topic: str) -> str:
-    """Return the bag's own spelling of ``topic`` ('scan' finds '/scan'); else ``topic``."""
+def topic_names(bag: rosbag.Bag, topic: str) -> List[str]:
+    """Return the bag's spellings of ``topic`` ('scan' and '/scan' name one topic)."""
     wanted = canonical_topic(topic)
-    return next((name for name in bag_topics(bag) if canonical_topic(name) == wanted), topic)
+    return [name for name in bag_topics(bag) if canonical_topic(name) == wanted]
 
 
 def topics_text(bag: rosbag.Bag) -> str:

@@ -1,4 +1,4 @@
-"""Writing bags: whole or not at all, with memory that stays flat however long they are.
+"""Writing bags whole or not at all: a temporary name beside the bag, then a rename.
 
 The stand-ins and converters (the FER and chase recordings, the CARMEN import) write
 their bags through :func:`atomic_bag_writer`::

@@ -3,6 +3,7 @@ import io
 import math
 
 import genpy
+import genpy.dynamic
 import pytest
 from geometry_msgs.msg import (Point, PointStamped, Pose, Pose2D, PoseStamped,
                                PoseWithCovariance, Twist)
@@ -132,7 +133,7 @@ POSITION_CASES = [
 @pytest.mark.parametrize('msg_class, make', POSITION_CASES,
                          ids=[case[0]._type for case in POSITION_CASES])
 def test_pose_reader_finds_x_and_y(msg_class, make):
-    read = chase.PoseReader('/target')
+    read = chase.PoseReader('a.bag', '/target')
     assert read(make()) == (1.5, -2.25)
     # A message read back from its bytes, as rosbag gives it.
     assert read(msg_class().deserialize(serialize(make()))) == (1.5, -2.25)
@@ -141,7 +142,7 @@ def test_pose_reader_finds_x_and_y(msg_class, make):
 def test_pose_reader_keeps_float32_values_exactly():
     pose = chase_recording.pose_class()(x=5.544445, y=0.1)
     decoded = chase_recording.pose_class()().deserialize(serialize(pose))
-    assert chase.PoseReader('/p')(decoded) == (decoded.x, decoded.y)
+    assert chase.PoseReader('a.bag', '/p')(decoded) == (decoded.x, decoded.y)
     assert decoded.x != 5.544445  # really a float32
 
 
@@ -149,18 +150,59 @@ def test_pose_reader_keeps_float32_values_exactly():
 def test_pose_reader_rejects_types_without_a_position(msg_class):
     with pytest.raises(Lab3Error, match='/cmd carries %s, which has no x and y'
                        % msg_class._type):
-        chase.PoseReader('/cmd')(msg_class())
+        chase.PoseReader('a.bag', '/cmd')(msg_class())
 
 
 def test_a_topic_of_one_type_refuses_a_second_and_any_topic_takes_several():
-    chaser, target = chase.PoseReader('/turtle1/pose', one_type=True), chase.PoseReader('/t')
+    chaser = chase.PoseReader('a.bag', '/turtle1/pose', one_type=True)
+    target = chase.PoseReader('a.bag', '/t')
     for read in (chaser, target):
         assert read(Point(x=1.0, y=2.0)) == (1.0, 2.0)
     assert target(Pose2D(x=3.0, y=4.0)) == (3.0, 4.0)
     assert chaser(Point(x=5.0, y=6.0)) == (5.0, 6.0)
-    with pytest.raises(Lab3Error, match='/turtle1/pose carries several message types: '
-                       'geometry_msgs/Point, geometry_msgs/Pose2D'):
+    with pytest.raises(Lab3Error, match='^a.bag carries several message types on '
+                       '/turtle1/pose: geometry_msgs/Point, geometry_msgs/Pose2D$'):
         chaser(Pose2D(x=3.0, y=4.0))
+
+
+def _message_class(name, definition):
+    return genpy.dynamic.generate_dynamic(name, definition)[name]
+
+
+def test_one_type_is_one_definition_too():
+    """Two definitions under one type name are two types (rosbag writes one of them)."""
+    read = chase.PoseReader('a.bag', '/turtle1/pose', one_type=True)
+    first = _message_class('turtlesim/Pose', 'float32 x\nfloat32 y\n')
+    second = _message_class('turtlesim/Pose', 'float64 x\nfloat64 y\nfloat64 theta\n')
+    assert first._md5sum != second._md5sum
+    assert read(first(x=1.0, y=2.0)) == (1.0, 2.0)
+    with pytest.raises(Lab3Error, match='several message types on /turtle1/pose'):
+        read(second(x=1.0, y=2.0))
+
+
+ODD_DEFINITIONS = {
+    'strings': 'string x\nstring y\n',
+    'vectors': 'geometry_msgs/Vector3 x\ngeometry_msgs/Vector3 y\n' + '=' * 80
+               + '\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n',
+    'arrays': 'float64[] x\nfloat64[] y\n',
+    'a string pose': 'string pose\n',
+    'an array position': 'float64[2] position\n',
+}
+
+
+@pytest.mark.parametrize('definition', list(ODD_DEFINITIONS.values()), ids=list(ODD_DEFINITIONS))
+def test_fields_that_are_not_numbers_nor_messages_are_no_position(definition):
+    message = _message_class('my_msgs/Odd', definition)()
+    with pytest.raises(Lab3Error, match='/t carries my_msgs/Odd, which has no x and y'):
+        chase.PoseReader('a.bag', '/t')(message)
+
+
+def test_a_definition_rosbag_could_not_parse_is_named():
+    """rosbag gives a class without fields for a definition it cannot parse."""
+    empty = _message_class('turtlesim/Pose', '')
+    with pytest.raises(Lab3Error, match='^a.bag: the definition of turtlesim/Pose on /t in '
+                                        'the bag does not parse$'):
+        chase.PoseReader('a.bag', '/t')(empty())
 
 
 @pytest.mark.parametrize('bad', [(float('nan'), 1.0), (1.0, float('inf')), (-float('inf'), 0.0)])

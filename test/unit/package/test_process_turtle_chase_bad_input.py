@@ -94,6 +94,24 @@ def test_missing_bag(tmp_path):
     result = run_script(str(tmp_path / 'nothing.bag'), '/turtle2/pose')
     assert_one_line_error(result, r'error: no such file: .*nothing\.bag')
     assert os.listdir(str(tmp_path)) == []
+    # The bag is named before its output (whose folder is missing too).
+    result = run_script(str(tmp_path / 'no_folder' / 'nothing.bag'), '/turtle2/pose')
+    assert_one_line_error(result, r'error: no such file: .*no_folder/nothing\.bag$')
+
+
+def test_every_spelling_of_a_topic_is_read(tmp_path):
+    """'/turtle1/pose' and 'turtle1/pose' are one topic, as ROS resolves names."""
+    poses = [('/turtle1/pose' if i < 3 else 'turtle1/pose', chaser_pose(i, 0), 100 + i)
+             for i in range(6)]
+    target = [('turtle2/pose', chaser_pose(0, 4), 99)]
+    bag_path = write_bag(tmp_path / 'spelt.bag', target + poses)
+    result = run_script(bag_path, '/turtle2/pose')
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines()[3] == 'Covered distance: 5.00 TurtleSim units'
+    with rosbag.Bag(bag_path[:-4] + '_processed.bag') as processed:
+        statuses = [m for _, m, _ in processed.read_messages(topics=['/chaser/status'])]
+    assert [s.distance_to_target for s in statuses] == pytest.approx(
+        [math.hypot(i, 4) for i in range(6)])
 
 
 def test_directory_instead_of_a_bag(tmp_path):
@@ -186,7 +204,8 @@ def test_target_type_with_a_broken_definition(tmp_path):
     # rosbag's own warning, then the command's one error line.
     lines = result.stderr.splitlines()
     assert 'invalid message definition' in lines[0] and len(lines) == 2, result.stderr
-    assert re.search('/target carries turtlesim/Pose, which has no x and y', lines[1])
+    assert re.search('broken.bag: the definition of turtlesim/Pose on /target in the bag '
+                     'does not parse$', lines[1]), lines[1]
     assert_untouched(output, tmp_path)
 
 

@@ -122,13 +122,16 @@ def test_an_error_of_a_bag_written_in_the_block_is_not_the_read_bags(tmp_path):
     assert not isinstance(raised.value, Lab3Error)
 
 
-def test_bag_spelling_finds_either_spelling_of_a_topic(tmp_path):
-    path = _write_bag(str(tmp_path / 'scan.bag'), topic='/scan_front')
+def test_topic_names_finds_every_spelling_of_a_topic(tmp_path):
+    path = str(tmp_path / 'scan.bag')
+    with rosbag.Bag(path, 'w') as bag:
+        for topic in ('/scan_front', 'scan_front', '/scan_rear'):
+            bag.write(topic, String(data=topic), genpy.Time(100))
     with bagio.open_bag(path) as bag:
-        assert bagio.bag_spelling(bag, 'scan_front') == '/scan_front'
-        assert bagio.bag_spelling(bag, '/scan_front/') == '/scan_front'
-        assert bagio.bag_spelling(bag, '/scan') == '/scan'  # not in the bag: as given
-        assert bagio.topics_text(bag) == '/scan_front'
+        for asked in ('scan_front', '/scan_front', '/scan_front/'):
+            assert sorted(bagio.topic_names(bag, asked)) == ['/scan_front', 'scan_front']
+        assert bagio.topic_names(bag, '/scan') == []
+        assert bagio.topics_text(bag) == '/scan_front, /scan_rear, scan_front'
     empty = str(tmp_path / 'empty.bag')
     rosbag.Bag(empty, 'w').close()
     with bagio.open_bag(empty) as bag:

@@ -187,7 +187,7 @@ def test_chaser_is_still_at_its_spawn_point_until_the_target_appears(kind):
 def test_chaser_closes_in_on_the_target(kind):
     recorded = records(kind, duration=30.0)
     tracker = chase.ChaseTracker()
-    read = chase.PoseReader('target')
+    read = chase.PoseReader('recorded', 'target')
     pose_class = chase_recording.pose_class()
     distances = []
     for r in recorded:
@@ -213,7 +213,7 @@ def test_mouse_target_may_be_any_position_type(target_type):
     reference = records('mouse', duration=5.0)
     targets = [r for r in recorded if r.topic == '/mouse/pose']
     assert targets and all(r.datatype == target_type for r in targets)
-    read = chase.PoseReader('/mouse/pose')
+    read = chase.PoseReader('recorded', '/mouse/pose')
     pose_class = chase_recording.pose_class()
     positions = [value for r in targets for value in read(r.pytype().deserialize(r.data))]
     float32_positions = [value for r in reference if r.topic == '/mouse/pose'
