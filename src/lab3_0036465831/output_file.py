@@ -7,10 +7,13 @@ as Ctrl-C does.
 """
 import contextlib
 import os
+import signal
 import tempfile
 from typing import Iterator, Optional
 
 from lab3_0036465831.errors import Lab3Error
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
 @contextlib.contextmanager
@@ -32,13 +35,17 @@ def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
     if os.path.isdir(path):
         raise Lab3Error('cannot write %s: a directory of that name is in the way' % path)
     name, extension = os.path.splitext(os.path.basename(path))
+    tmp_path = None
+    # Stop signals (Ctrl-C, kill) wait while the temporary file is made and named, so that
+    # the finally below always knows the file it must remove.
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
     try:
-        fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % name, suffix='.tmp' + extension,
-                                        dir=directory)
-        os.close(fd)
-    except OSError as err:
-        raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
-    try:
+        try:
+            fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % name, suffix='.tmp' + extension,
+                                            dir=directory)
+            os.close(fd)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         yield tmp_path
         if mode is None:
             # mkstemp makes the file private; give it the mode a new file gets.
@@ -52,5 +59,5 @@ def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
             raise
         raise Lab3Error('cannot write %s: %s' % (path, err.strerror or err)) from err
     finally:
-        if os.path.exists(tmp_path):
+        if tmp_path is not None and os.path.exists(tmp_path):
             os.remove(tmp_path)

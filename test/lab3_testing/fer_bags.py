@@ -6,10 +6,12 @@ the tool is deterministic compares a generation with the one `make data` wrote w
 one is newer than every source it could depend on.
 """
 import os
+import sys
 
 from lab3_testing import paths
 
 NAME = 'fer-bc-ground-floor.bag'   # the course's name: the answer sheet reads it
+MAKE_DATA_PYTHON = '/usr/bin/python3'  # what make data runs the tool with (tools/rosenv)
 # Everything the tool may read: the package's library and the tool itself.
 _SOURCES = (os.path.join(paths.REPO, 'src'), os.path.join(paths.TOOLS, 'make_fer_bag.py'))
 
@@ -36,7 +38,14 @@ def _newest_source():
 
 
 def made_by_make_data():
-    """Return data/'s FER bag when it is newer than every source, else None."""
+    """Return data/'s FER bag when it is newer than every source and this is the Python
+    make data runs (the machine's), else None.
+
+    On another Python (the Noetic lane's 3.8 and its numpy) the last bits of some poses
+    differ: the bag is the same tool's output, not the same bytes.
+    """
+    if os.path.realpath(sys.executable) != os.path.realpath(MAKE_DATA_PYTHON):
+        return None
     if os.path.isfile(paths.FER_BAG) and os.path.getmtime(paths.FER_BAG) > _newest_source():
         return paths.FER_BAG
     return None

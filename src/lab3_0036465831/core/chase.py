@@ -163,9 +163,7 @@ def _poses(count: int, role: str) -> str:
 
 def processed_bag_path(path: str) -> str:
     """Name the output bag: ``<input without .bag>_processed.bag`` beside the input."""
-    if path.endswith('.bag'):
-        return path[:-len('.bag')] + '_processed.bag'
-    return path + '_processed.bag'
+    return (path[:-len('.bag')] if path.endswith('.bag') else path) + '_processed.bag'
 
 
 def report_lines(bag_arg: str, target_topic: str, distance: float, duration: float,
@@ -175,13 +173,12 @@ def report_lines(bag_arg: str, target_topic: str, distance: float, duration: flo
 
     An undefined average velocity (a zero-length session) is shown as 0.00.
     """
-    velocity = 0.0 if average_velocity is None else average_velocity
     return (
         'Processing input bag: %s' % bag_arg,
         'Target pose topic: %s' % target_topic,
         'Chaser turtle statistics:',
         'Covered distance: %.2f TurtleSim units' % distance,
-        'Average velocity: %.2f TurtleSim units/s' % velocity,
+        'Average velocity: %.2f TurtleSim units/s' % (average_velocity or 0.0),
         'Chase session duration: %.2f s' % duration,
         'Wrote %d messages to %s' % (written, output_path),
     )
