@@ -23,12 +23,13 @@ from typing import Tuple
 import numpy as np
 
 from lab3_0036465831.geometry import dilate, pool_any
-from lab3_0036465831.standins.stage.grid import (REGION_BITS, REGION_WIDTH, OccupancyGrid,
-                                                 minor_steps)
+from lab3_0036465831.standins.stage.grid import REGION_BITS, REGION_WIDTH, OccupancyGrid
 
 _CHUNK = 16            # columns along a beam's longer axis examined per pass near things
 _BLOCK = 8             # cells: the blocks of the map of free space
 _MAX_SKIP_BLOCKS = 40  # how far (in blocks) the map of free space looks
+_JUMP_FIRST = 4        # region crossings per beam in a jump's first pass
+_JUMP_MOST = 16        # and at most in a later pass
 
 
 def beam_angles(first: float, increment: float, count: int) -> np.ndarray:
@@ -144,7 +145,9 @@ class Tracer:
             finished = [_skip(beams, walking[skip > 0], skip[skip > 0]),
                         _walk(grid, beams, walking[skip == 0], ranges, intensities),
                         _jump(grid, regions, beams, fresh[~populated])]
-            active = np.setdiff1d(active, np.concatenate(finished), assume_unique=True)
+            done = np.zeros(beams.count, dtype=bool)
+            done[np.concatenate(finished)] = True
+            active = active[~done[active]]
         return ranges, intensities
 
     def _skip_lookup(self, beams: '_Beams', index: np.ndarray) -> np.ndarray:
@@ -200,6 +203,26 @@ class _Beams:
         self.dist_y = np.zeros(self.count)
 
 
+def _minor_after(column: np.ndarray, ax: np.ndarray, ay: np.ndarray, error: np.ndarray,
+                 x_major: np.ndarray) -> np.ndarray:
+    """grid.minor_steps' second result (the minor steps taken on leaving ``column``), with
+    one floor division: along x, ``(error + 2 ay c) // t + 1`` is ``(error + t + 2 ay c) //
+    t`` (t = max(2 ax, 1)); along y, ``-((error - 2 ax c) // t)`` is ``(t - 1 - error + 2 ax
+    c) // t`` (t = max(2 ay, 1)); both at least 0."""
+    twice_ax, twice_ay = np.maximum(2 * ax, 1), np.maximum(2 * ay, 1)
+    base = np.where(x_major, error + twice_ax, twice_ay - 1 - error)
+    slope = np.where(x_major, 2 * ay, 2 * ax)
+    return np.maximum(0, (base + slope * column) // np.where(x_major, twice_ax, twice_ay))
+
+
+def _laser_lookup(grid: OccupancyGrid, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    """grid.lookup of the laser's cells: cells outside the grid are empty."""
+    rows, cols = cy - grid.y0_cell, cx - grid.x0_cell
+    height, width = grid.laser.shape
+    inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+    return grid.laser[np.where(inside, rows, 0), np.where(inside, cols, 0)] & inside
+
+
 def _region_lookup(grid: OccupancyGrid, regions: np.ndarray, cx: np.ndarray,
                    cy: np.ndarray) -> np.ndarray:
     rx = (cx >> REGION_BITS) - (grid.x0_cell >> REGION_BITS)
@@ -214,8 +237,8 @@ def _skip(beams: '_Beams', index: np.ndarray, columns: np.ndarray) -> np.ndarray
     """Move beams ``columns`` columns on through certainly free cells; return those ended."""
     if not index.size:
         return index
-    _, minor = minor_steps(columns - 1, beams.ax[index], beams.ay[index], beams.error[index],
-                           beams.x_major[index])
+    minor = _minor_after(columns - 1, beams.ax[index], beams.ay[index], beams.error[index],
+                         beams.x_major[index])
     x_major = beams.x_major[index]
     moved_x = np.where(x_major, columns, minor)
     moved_y = np.where(x_major, minor, columns)
@@ -243,7 +266,9 @@ def _walk(grid, beams: _Beams, index: np.ndarray, ranges: np.ndarray,
     ax, ay = beams.ax[index, None], beams.ay[index, None]
     x_major = beams.x_major[index, None]
     column = np.arange(_CHUNK)[None, :]
-    before, after = minor_steps(column, ax, ay, beams.error[index, None], x_major)
+    after = _minor_after(column, ax, ay, beams.error[index, None], x_major)
+    before = np.zeros_like(after)           # grid.minor_steps: entering column c is
+    before[:, 1:] = after[:, :-1]           # leaving column c - 1
     # Each column along the longer axis holds its first cell, and a second one where the
     # walk steps sideways; candidates are in walk order: (first, second) per column.
     along = np.repeat(np.broadcast_to(column, before.shape), 2, axis=1)
@@ -257,7 +282,7 @@ def _walk(grid, beams: _Beams, index: np.ndarray, ranges: np.ndarray,
     y_steps = np.where(x_major, side, along)
     cx = beams.cell[0, index, None] + beams.sx[index, None] * x_steps
     cy = beams.cell[1, index, None] + beams.sy[index, None] * y_steps
-    blocked = grid.lookup(grid.laser, cx, cy)
+    blocked = _laser_lookup(grid, cx, cy)
     leaves = ((cx >> REGION_BITS) != beams.region[0, index, None]) \
         | ((cy >> REGION_BITS) != beams.region[1, index, None])
     event = valid & (blocked | leaves)
@@ -304,43 +329,67 @@ def _jump(grid: OccupancyGrid, regions: np.ndarray, beams: _Beams,
         beams.dist_x[fresh] = np.abs(xdx) + np.abs(xdy)
         beams.dist_y[fresh] = np.abs(ydx) + np.abs(ydy)
         beams.recalculate[fresh] = False
-    # The jumping beams' state, gathered; each pass moves every one across one boundary.
+    # The jumping beams' state, gathered: rows 0-5 (x crossing, y crossing, the distances
+    # to them) change, rows 6-11 (the jumps and their lengths) do not.
     state = np.stack([beams.x_cross[0, index], beams.x_cross[1, index],
                       beams.y_cross[0, index], beams.y_cross[1, index],
                       beams.dist_x[index], beams.dist_y[index], beams.x_jump[0, index],
                       beams.x_jump[1, index], beams.y_jump[0, index], beams.y_jump[1, index],
                       beams.x_jump_dist[index], beams.y_jump_dist[index]])
-    n = beams.n[index].copy()
+    n = beams.n[index].astype(np.float64)   # whole numbers: Stage's int, exactly
     position = np.zeros((2, index.size))
     where = np.arange(index.size)       # state column -> entry of index
     ended = np.zeros(index.size, dtype=bool)
     x_offset, y_offset = grid.x0_cell >> REGION_BITS, grid.y0_cell >> REGION_BITS
+    batch = _JUMP_FIRST
     while where.size:
-        across_x = state[4] < state[5]
-        gx = np.where(across_x, state[0], state[2])
-        gy = np.where(across_x, state[1], state[3])
-        distance = np.where(across_x, state[4], state[5])
-        n_now = np.trunc(n[where] - distance).astype(np.int64)
-        # Stage's updates, each crossing moving on by its jump; adding 0 changes nothing.
-        state[0:2] += state[6:8] * across_x
-        state[2:4] += state[8:10] * ~across_x
-        state[4], state[5] = (np.where(across_x, state[10], state[4] - state[5]),
-                              np.where(across_x, state[5] - state[4], state[11]))
-        n[where] = n_now
-        position[0, where], position[1, where] = gx, gy
-        finished = n_now <= 0
-        rx = (np.trunc(gx).astype(np.int64) >> REGION_BITS) - x_offset
-        ry = (np.trunc(gy).astype(np.int64) >> REGION_BITS) - y_offset
+        # Each pass moves every beam across ``batch`` boundaries, one at a time with
+        # Stage's arithmetic; then the regions they reached are looked up, and each beam
+        # is taken as it was at its first crossing that ends its jump (a beam's crossings
+        # after that one are never used).
+        width = where.size
+        crossed = np.empty((batch, 2, width))
+        after = np.empty((batch, 6, width))
+        left = np.empty((batch, width))
+        before, n_now = state[:6], n[where]
+        jump_x, jump_y, jump_x_dist, jump_y_dist = state[6:8], state[8:10], state[10], state[11]
+        for k in range(batch):
+            now = after[k]
+            across_x = before[4] < before[5]
+            across_y = ~across_x
+            crossed[k] = np.where(across_x, before[0:2], before[2:4])
+            n_now = np.trunc(n_now - np.where(across_x, before[4], before[5]), out=left[k])
+            # Stage's updates, each crossing moving on by its jump; adding 0 changes nothing.
+            np.add(before[0:2], jump_x * across_x, out=now[0:2])
+            np.add(before[2:4], jump_y * across_y, out=now[2:4])
+            np.subtract(before[4], before[5], out=now[4])
+            np.subtract(before[5], before[4], out=now[5])
+            np.copyto(now[4], jump_x_dist, where=across_x)
+            np.copyto(now[5], jump_y_dist, where=across_y)
+            before = now
+        finished = left <= 0
+        rx = (np.trunc(crossed[:, 0]).astype(np.int64) >> REGION_BITS) - x_offset
+        ry = (np.trunc(crossed[:, 1]).astype(np.int64) >> REGION_BITS) - y_offset
         inside = (rx >= 0) & (rx < regions.shape[1]) & (ry >= 0) & (ry < regions.shape[0])
         leaving = finished.copy()
         leaving[inside] |= regions[ry[inside], rx[inside]]
-        if leaving.any():
-            ended[where[finished]] = True
+        stops = leaving.any(axis=0)
+        last = np.where(stops, np.argmax(leaving, axis=0), batch - 1)
+        columns = np.arange(width)
+        position[0, where] = crossed[last, 0, columns]
+        position[1, where] = crossed[last, 1, columns]
+        n[where] = left[last, columns]
+        ended[where] = finished[last, columns]
+        if stops.any():
             # Scatter the crossings of the beams leaving the loop back into their state.
-            _store_crossings(beams, index[where[leaving]], state[:, leaving])
-            state, where = state[:, ~leaving], where[~leaving]
+            _store_crossings(beams, index[where[stops]],
+                             after[last[stops], :, columns[stops]].T)
+        goes_on = ~stops
+        state = np.concatenate([after[batch - 1][:, goes_on], state[6:, goes_on]])
+        where = where[goes_on]
+        batch = min(2 * batch, _JUMP_MOST)
     beams.gx[index], beams.gy[index] = position[0], position[1]
-    beams.n[index] = n
+    beams.n[index] = n.astype(np.int64)
     beams.entering[index] = True
     return index[ended]
 
