@@ -3,8 +3,9 @@
 The unindexed bags are cut from complete ones (rosbag wrote them) the ways recorders leave
 them: rosbag's Python writer killed between chunks (no index), ``rosbag record`` killed
 with its last chunk open (its sizes 0), that cut in a record or followed by zeros, the open
-chunk compressed. The reference is what rosbag reads of the complete bag: each message
-whose record is complete in the cut file, with its topic, time, bytes and connection header.
+chunk compressed (each complete bag written once, each test cutting its own copy). The
+reference is what rosbag reads of the complete bag: each message whose record is complete
+in the cut file, with its topic, time, bytes and connection header.
 test/bag_killed_recorder.test kills a real ``rosbag record``.
 """
 import os
@@ -26,6 +27,29 @@ from lab3_testing.paths import SCRIPTS
 from lab3_testing.waiting import wait_for
 
 import bag_recover
+
+
+@pytest.fixture(scope='module')
+def written(tmp_path_factory):
+    """The complete chase bags rosbag wrote, each on first use, with what rosbag reads of
+    them: (bytes, layout, messages) by (compression, seconds); read only."""
+    folder, bags = tmp_path_factory.mktemp('complete'), {}
+
+    def of(compression, seconds):
+        if (compression, seconds) not in bags:
+            path = str(folder / ('%s-%g.bag' % (compression, seconds)))
+            _, buf, layout = unindexed.complete(path, compression, seconds=seconds)
+            bags[compression, seconds] = (bytes(buf), layout, unindexed.rosbag_messages(path))
+        return bags[compression, seconds]
+    return of
+
+
+def complete(tmp_path, written, compression='none', seconds=6.0):
+    """A complete chase bag of many chunks, copied as tmp_path/complete.bag: (its path, its
+    bytes, its layout, what rosbag reads of it)."""
+    data, layout, messages = written(compression, seconds)
+    (tmp_path / 'complete.bag').write_bytes(data)
+    return str(tmp_path / 'complete.bag'), bytearray(data), layout, messages
 
 
 def run(argv):
@@ -66,10 +90,9 @@ def says(line, messages):
 
 
 @pytest.mark.parametrize('compression', ['none', 'bz2', 'lz4'])
-def test_a_bag_whose_writer_was_killed_between_chunks_is_recovered_whole(tmp_path,
+def test_a_bag_whose_writer_was_killed_between_chunks_is_recovered_whole(tmp_path, written,
                                                                          compression):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
-    original = unindexed.rosbag_messages(path)
+    path, buf, layout, original = complete(tmp_path, written, compression)
     line, recovered = recover(tmp_path, bytes(surgery.drop_index(buf, layout)))
     same_messages(recovered, original)
     says(line, original)
@@ -78,66 +101,68 @@ def test_a_bag_whose_writer_was_killed_between_chunks_is_recovered_whole(tmp_pat
         assert bag.get_compression_info().compression == compression
 
 
-def test_the_chunk_a_killed_recorder_left_open_is_recovered(tmp_path):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
-    original = unindexed.rosbag_messages(path)
+def test_the_chunk_a_killed_recorder_left_open_is_recovered(tmp_path, written):
+    path, buf, layout, original = complete(tmp_path, written)
     assert original[-1].end > layout.chunks[-1].data_pos  # messages in the open chunk
     line, recovered = recover(tmp_path, bytes(surgery.leave_last_chunk_open(buf, layout)))
     same_messages(recovered, original)
     says(line, original)
 
 
-def test_a_record_cut_off_by_the_end_of_the_file_is_left_out(tmp_path):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+def test_a_record_cut_off_by_the_end_of_the_file_is_left_out(tmp_path, written):
+    path, buf, layout, original = complete(tmp_path, written)
     opened = surgery.leave_last_chunk_open(buf, layout)
     last = surgery.message_records(buf, layout.chunks[-1])[-3]
     cut = last.data_pos + 5  # in the middle of the third last message's data
     line, recovered = recover(tmp_path, bytes(opened[:cut]))
-    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= cut]
+    kept = [m for m in original if m.end <= cut]
     same_messages(recovered, kept)
     says(line, kept)
     assert line.endswith('left out the last %d bytes, from byte %d, a record that the end of '
                          'the file cuts off' % (cut - last.pos, last.pos))
 
 
-def test_a_closed_compressed_chunk_cut_off_gives_what_of_it_decompresses(tmp_path):
+def test_a_closed_compressed_chunk_cut_off_gives_what_of_it_decompresses(tmp_path, written):
     """A chunk whose header says it is complete but which the file does not hold: read as
     far as it decompresses, which for an lz4 block cut short is nothing."""
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), 'lz4')
+    path, buf, layout, original = complete(tmp_path, written, 'lz4')
     chunk = layout.chunks[2]
     cut = chunk.data_pos + 100
     line, recovered = recover(tmp_path, bytes(surgery.drop_index(buf, layout)[:cut]))
-    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= chunk.pos]
+    kept = [m for m in original if m.end <= chunk.pos]
     same_messages(recovered, kept)
     assert line.endswith('left out what did not decompress of the lz4 chunk that the end of '
                          'the file cuts off at byte %d (its 100 bytes to the end of the file '
                          'gave 0 messages)' % chunk.pos), line
 
 
-def test_zeros_where_the_file_system_wrote_no_data_end_the_recording(tmp_path):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+def test_zeros_where_the_file_system_wrote_no_data_end_the_recording(tmp_path, written):
+    path, buf, layout, original = complete(tmp_path, written)
     opened = surgery.leave_last_chunk_open(buf, layout)
     last = surgery.message_records(buf, layout.chunks[-1])[-4]
     zeroed = bytes(opened[:last.pos]) + bytes(len(opened) - last.pos)
     line, recovered = recover(tmp_path, zeroed)
-    kept = [m for m in unindexed.rosbag_messages(path) if m.end <= last.pos]
+    kept = [m for m in original if m.end <= last.pos]
     same_messages(recovered, kept)
     assert line.endswith('left out the last %d bytes, from byte %d, which start with zeros '
                          'where a record should be (data the file system never wrote)'
                          % (len(zeroed) - last.pos, last.pos))
 
 
-@pytest.mark.parametrize('compression', ['bz2', 'lz4'])
-def test_a_compressed_open_chunk_gives_what_of_it_decompresses(tmp_path, compression):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), seconds=100.0)
-    original = unindexed.rosbag_messages(path)
+# The open chunk outgrows its compression's first block (bz2 here: 100 kB; lz4: 1 MiB) well
+# before the cut below: 20 s of chase are 300 kB of chunks, 90 s 1.5 MB.
+@pytest.mark.parametrize('compression, seconds', [pytest.param('bz2', 20.0, id='bz2'),
+                                                  pytest.param('lz4', 90.0, id='lz4')])
+def test_a_compressed_open_chunk_gives_what_of_it_decompresses(tmp_path, written, compression,
+                                                               seconds):
+    path, buf, layout, original = complete(tmp_path, written, seconds=seconds)
     data = unindexed.compressed_open_chunk(buf, layout, compression)
     _, whole = recover(tmp_path, data)
     same_messages(whole, original)  # the whole stream: every message
     (tmp_path / 'run').rename(tmp_path / 'whole')
     chunk = layout.chunks[2]
     open_data = surgery.read_record(data, chunk.pos).data_pos  # where its stream starts
-    cut = chunk.pos + (len(data) - chunk.pos) * 4 // 5  # past lz4's first block of 1 MiB
+    cut = chunk.pos + (len(data) - chunk.pos) * 4 // 5  # past the first block
     line, recovered = recover(tmp_path, data[:cut])
     in_closed = [m for m in original if m.end <= chunk.pos]
     # what decompresses of the cut stream: more than the closed chunks, fewer than all
@@ -174,8 +199,8 @@ def test_memory_stays_flat_on_a_long_recording(tmp_path):
     body = [unindexed.connection(0, {'topic': '/blob', 'type': 'std_msgs/String',
                                      'md5sum': '992ce8a1687cec8c8bd883ec73ca41d1',
                                      'message_definition': 'string data\n'})]
-    blob = struct.pack('<I', 4000) + b'x' * 4000
-    body += [unindexed.message(0, 10**9 + 10**7 * number, blob) for number in range(10000)]
+    blob = struct.pack('<I', 16000) + b'x' * 16000
+    body += [unindexed.message(0, 10**9 + 10**7 * number, blob) for number in range(2500)]
     path.write_bytes(unindexed.left_open(body))
     tracemalloc.start()
     try:
@@ -183,7 +208,7 @@ def test_memory_stays_flat_on_a_long_recording(tmp_path):
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert recovered.messages == 10000
+    assert recovered.messages == 2500
     assert peak < 8 * 1024 * 1024, peak
 
 
@@ -196,14 +221,13 @@ def refusal(argv):
 
 
 def lone(tmp_path, data: bytes, name='rec.bag.active') -> str:
-    folder = tmp_path / 'in'
-    folder.mkdir()
-    (folder / name).write_bytes(data)
-    return str(folder / name)
+    (tmp_path / 'in').mkdir()
+    (tmp_path / 'in' / name).write_bytes(data)
+    return str(tmp_path / 'in' / name)
 
 
-def damaged_unindexed(tmp_path, change):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+def damaged_unindexed(tmp_path, written, change):
+    path, buf, layout, _ = complete(tmp_path, written)
     cut = surgery.drop_index(buf, layout)
     where = change(cut, layout)
     return lone(tmp_path, bytes(cut)), where
@@ -255,8 +279,8 @@ def _chunk_cut_short(buf, layout):
 
 @pytest.mark.parametrize('change', [_rename_time, _unknown_connection, _chunk_size,
                                     _strange_op, _nanoseconds, _chunk_cut_short])
-def test_a_damaged_complete_record_is_refused_saying_what_and_where(tmp_path, change):
-    path, where = damaged_unindexed(tmp_path, change)
+def test_a_damaged_complete_record_is_refused_saying_what_and_where(tmp_path, written, change):
+    path, where = damaged_unindexed(tmp_path, written, change)
     assert refusal([path]) == '%s is damaged: %s' % (path, where)
     assert os.listdir(os.path.dirname(path)) == ['rec.bag.active']
 
@@ -281,9 +305,9 @@ def test_a_connection_that_rosbag_could_not_write_is_refused(tmp_path, second, t
 
 
 @pytest.mark.parametrize('compression', ['bz2', 'lz4'])
-def test_a_compressed_chunk_of_another_size_than_its_header_says_is_refused(tmp_path,
+def test_a_compressed_chunk_of_another_size_than_its_header_says_is_refused(tmp_path, written,
                                                                             compression):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
+    path, buf, layout, _ = complete(tmp_path, written, compression)
     cut = surgery.drop_index(buf, layout)
     chunk = layout.chunks[1]
     size = struct.unpack('<I', chunk.field(b'size').value)[0]
@@ -294,19 +318,18 @@ def test_a_compressed_chunk_of_another_size_than_its_header_says_is_refused(tmp_
                                                                  size - 1))
 
 
-def test_a_bag_with_an_index_is_refused(tmp_path):
-    path, _, _ = unindexed.complete(str(tmp_path / 'complete.bag'))
+def test_a_bag_with_an_index_is_refused(tmp_path, written):
+    path, _, _, _ = complete(tmp_path, written)
     assert refusal([path, '-o', str(tmp_path / 'x.bag')]) == (
         '%s has an index (from byte %d): rosbag reads it as it is'
         % (path, surgery.layout(path).index_pos))
     assert not (tmp_path / 'x.bag').exists()
 
 
-def test_a_bag_whose_index_rosbag_cannot_read_is_recovered_whole(tmp_path):
+def test_a_bag_whose_index_rosbag_cannot_read_is_recovered_whole(tmp_path, written):
     """An index_pos that points past the index: rosbag finds no index; the records are all
     there, and all come back, as rosbag reads them from the bag before the damage."""
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
-    original = unindexed.rosbag_messages(path)
+    path, buf, layout, original = complete(tmp_path, written)
     damaged_index = bytearray(buf)
     surgery.put_u64(damaged_index, layout.file_header.field(b'index_pos').value_pos,
                     layout.index_pos + 7)
@@ -315,10 +338,9 @@ def test_a_bag_whose_index_rosbag_cannot_read_is_recovered_whole(tmp_path):
     assert line.endswith('left out nothing (every record in it is complete)'), line
 
 
-def test_damaged_index_records_are_not_read(tmp_path):
+def test_damaged_index_records_are_not_read(tmp_path, written):
     """Bytes of the index garbled, its start intact: the chunks before it are all there."""
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
-    original = unindexed.rosbag_messages(path)
+    path, buf, layout, original = complete(tmp_path, written)
     garbled = bytearray(buf)
     for offset in range(layout.index_pos, len(garbled), 97):
         garbled[offset] ^= 0x5A
@@ -328,11 +350,10 @@ def test_damaged_index_records_are_not_read(tmp_path):
 
 
 @pytest.mark.parametrize('compression', ['none', 'bz2'])
-def test_a_copy_cut_short_keeps_every_message_before_the_cut(tmp_path, compression):
+def test_a_copy_cut_short_keeps_every_message_before_the_cut(tmp_path, written, compression):
     """A file cut inside a chunk: the chunks before it and, when uncompressed, that chunk's
     records up to the cut, as rosbag reads them from the whole bag."""
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'), compression)
-    original = unindexed.rosbag_messages(path)
+    path, buf, layout, original = complete(tmp_path, written, compression)
     cut_at = layout.chunks[3].data_pos + layout.chunks[3].data_length // 2
     line, recovered = recover(tmp_path, bytes(buf[:cut_at]))
     if compression == 'none':
@@ -363,13 +384,13 @@ def test_missing_files_and_folders_are_refused(tmp_path):
     assert refusal([str(tmp_path)]) == '%s is a directory, not a bag file' % tmp_path
 
 
-def test_the_input_is_never_replaced_nor_an_existing_bag_by_default(tmp_path):
-    path, buf, layout = unindexed.complete(str(tmp_path / 'complete.bag'))
+def test_the_input_is_never_replaced_nor_an_existing_bag_by_default(tmp_path, written):
+    path, buf, layout, original = complete(tmp_path, written)
     data = bytes(surgery.drop_index(buf, layout))
     plain = lone(tmp_path, data, 'rec.bag')
     recovered = plain[:-len('.bag')] + '_recovered.bag'
     assert run([plain]).status == 0  # a name without .active: NAME_recovered.bag beside it
-    assert len(unindexed.rosbag_messages(recovered)) == len(unindexed.rosbag_messages(path))
+    assert len(unindexed.rosbag_messages(recovered)) == len(original)
     assert refusal([plain]) == ('%s exists already; name another output with -o OUT.bag '
                                 '(or move it away)' % recovered)
     os.remove(recovered)
@@ -384,7 +405,7 @@ def test_the_input_is_never_replaced_nor_an_existing_bag_by_default(tmp_path):
     assert sorted(os.listdir(os.path.dirname(plain))) == ['rec.bag', 'rec.bag.active']
     out = str(tmp_path / 'in' / 'out.bag')
     assert run([plain, '-o', out]).status == 0
-    assert len(unindexed.rosbag_messages(out)) == len(unindexed.rosbag_messages(path))
+    assert len(unindexed.rosbag_messages(out)) == len(original)
 
 
 def test_the_library_refuses_what_the_command_does(tmp_path):
@@ -393,12 +414,25 @@ def test_the_library_refuses_what_the_command_does(tmp_path):
     assert not (tmp_path / 'out.bag').exists()
 
 
+@pytest.fixture(scope='module')
+def many_messages():
+    """A recording of 200000 messages (it takes a while to recover); read only."""
+    times = [10**9 + 10**6 * number for number in range(200000)]
+    # The records differ only in their time field: unindexed.message's bytes, each made
+    # from the first one's (checked against it below).
+    first = unindexed.message(0, times[0], b'\x07')
+    at = first.index(b'time=') + len(b'time=')
+    head, tail = first[:at], first[at + 8:]
+    records = [head + struct.pack('<II', *divmod(time, 10**9)) + tail for time in times]
+    for number in (0, 1, 12345, len(times) - 1):
+        assert records[number] == unindexed.message(0, times[number], b'\x07')
+    return unindexed.left_open([unindexed.connection(0, POSE)] + records)
+
+
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
-def test_a_recovery_stopped_mid_write_leaves_nothing(tmp_path, signum):
+def test_a_recovery_stopped_mid_write_leaves_nothing(tmp_path, many_messages, signum):
     """kill or Ctrl-C while the recovered bag is written: one line, no file behind."""
-    body = [unindexed.connection(0, POSE)]
-    body += [unindexed.message(0, 10**9 + 10**6 * number, b'\x07') for number in range(200000)]
-    path = lone(tmp_path, unindexed.left_open(body))
+    path = lone(tmp_path, many_messages)
     folder = os.path.dirname(path)
     process = subprocess.Popen([os.path.join(SCRIPTS, 'bag_recover.py'), path],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
