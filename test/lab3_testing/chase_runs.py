@@ -1,15 +1,14 @@
 """process_turtle_chase.py run as a user runs it, and what it must print and write.
 
-Test plumbing for test/unit/package/test_process_turtle_chase*.py: recordings generated
-with tools/make_chase_bags.py, the script run as its executable, and the expected
-statistics and statuses computed independently, with rosbag's own reader and numpy.
+Test plumbing for test/unit/package/test_process_turtle_chase*.py: the script run as its
+executable, and the expected statistics and statuses computed independently, with rosbag's
+own reader and numpy.
 """
 import hashlib
 import io
 import math
 import os
 import subprocess
-import sys
 
 import numpy as np
 import rosbag
@@ -17,11 +16,7 @@ import rosbag
 from lab3_testing.paths import REAL_DATA, REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
-GENERATOR = os.path.join(REPO, 'tools', 'make_chase_bags.py')
 REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
-# The tests' own Python (the Noetic lane's is another), never python3 on PATH, which may
-# have no ROS.
-PYTHON = sys.executable
 SESSION_SECONDS = '20'
 
 
@@ -29,14 +24,6 @@ def run_script(*args, cwd=None, stderr=subprocess.PIPE):
     """Run the script as a user does: the executable itself, in the sourced environment."""
     return subprocess.run([SCRIPT] + list(args), cwd=cwd, stdout=subprocess.PIPE,
                           stderr=stderr, universal_newlines=True, timeout=120)
-
-
-def generate(out_dir, kind, seed=5, *options):
-    result = subprocess.run([PYTHON, GENERATOR, '--kind', kind, '--seed', str(seed),
-                             '--duration', SESSION_SECONDS, '--out-dir', str(out_dir)]
-                            + list(options), stdout=subprocess.PIPE, check=True,
-                            universal_newlines=True, timeout=120)
-    return result.stdout.strip()
 
 
 def position(message):

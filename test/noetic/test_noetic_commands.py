@@ -127,7 +127,7 @@ _MAP_OF_THE_FER_BAG = """
 import sys
 import numpy as np
 from lab3_0036465831.ros_io import bag_map
-made = bag_map.map_from_bag(sys.argv[1])
+made = bag_map.map_from_bag(sys.argv[1], every_n=int(sys.argv[3]))
 np.savez(sys.argv[2], values=made.values, info=np.array(made.info, dtype=float),
          trajectory=made.trajectory)
 """
@@ -144,15 +144,16 @@ grid_files.write_map_files('grid', saved['values'], info, saved['trajectory'])
 
 
 def test_the_grid_writer_writes_the_same_files(tmp_path):
-    """The FER bag's map, made on the machine's Python (bag_to_map needs tf2), written as
-    PGM, YAML and PNG by the grid writer on this lane's numpy, Pillow and PyYAML: the same
-    bytes as on the machine's, and the same picture (each Pillow compresses its own way, and
-    Pillow 8 changed how an ellipse is drawn: the start marker's rim may differ)."""
+    """The FER bag's map, made on the machine's Python (bag_to_map needs tf2) from every
+    4th scan (the whole grid, with its walls, free space and trajectory, in half the time),
+    written as PGM, YAML and PNG by the grid writer on this lane's numpy, Pillow and PyYAML:
+    the same bytes as on the machine's, and the same picture (each Pillow compresses its own
+    way, and Pillow 8 changed how an ellipse is drawn: the start marker's rim may differ)."""
     import numpy as np
     from PIL import Image
     from lab3_0036465831.reporting.grid_files import _START_COLOUR
     saved = str(tmp_path / 'fer_map.npz')
-    _run([MACHINE_PYTHON, '-c', _MAP_OF_THE_FER_BAG, fer_bag(), saved], tmp_path)
+    _run([MACHINE_PYTHON, '-c', _MAP_OF_THE_FER_BAG, fer_bag(), saved, '4'], tmp_path)
     (_, here), (_, there) = _both(tmp_path, ['-c', _WRITE_THE_GRID, saved])
     for name in ('grid.pgm', 'grid.yaml'):
         with open(str(here / name), 'rb') as mine, open(str(there / name), 'rb') as other:

@@ -1,26 +1,31 @@
 """Commands stopped or misused as users do: kill, timeout, a closed terminal, bad numbers.
 
 A command stopped while it writes must leave no file behind, not even its temporary one,
-and end with one line, no traceback; an argument that would make it run forever is refused.
+and end with one line, no traceback (the command runs as its own process, which the test
+signals); an argument that would make it run forever is refused (the tool's main() called
+in this process: argparse refuses it before any work).
 """
 import math
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import genpy
 import pytest
 import rosbag
 
+import make_chase_bags
 from lab3_0036465831.standins.turtlesim_model import pose_class
+from lab3_testing.in_process import run_main
 from lab3_testing.processes import as_in_a_terminal
-from lab3_testing.paths import SCRIPTS, TOOLS
+from lab3_testing.paths import SCRIPTS
 
 CHASE_SCRIPT = os.path.join(SCRIPTS, 'process_turtle_chase.py')
-CHASE_TOOL = os.path.join(TOOLS, 'make_chase_bags.py')
-POSES = 100000  # a long chase: several seconds of processing on any machine
+# A long chase: several seconds of processing on any machine (about 5 s of CPU on
+# Python 3.11 here, twice that in the Noetic lane), against the few milliseconds the test
+# takes to see the temporary file and send the signal.
+POSES = 40000
 
 
 @pytest.fixture(scope='module')
@@ -79,9 +84,8 @@ def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
 @pytest.mark.parametrize('duration', ['inf', 'nan', '0', '-5', 'soon'])
 def test_a_chase_recording_of_no_or_endless_length_is_refused(tmp_path, duration):
     """--duration inf ran until the disk was full; 0 and -5 wrote an empty recording."""
-    result = subprocess.run([sys.executable, CHASE_TOOL, '--kind', 'mouse', '--duration',
-                             duration, '--out-dir', str(tmp_path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, universal_newlines=True, timeout=60)
+    result = run_main(make_chase_bags.main, ['--kind', 'mouse', '--duration', duration,
+                                             '--out-dir', tmp_path])
     assert result.returncode == 2
     assert 'argument --duration: ' in result.stderr.splitlines()[-1]
     assert 'Traceback' not in result.stderr

@@ -1,21 +1,33 @@
-"""process_turtle_chase.py run as a user runs it, checked against an independent computation.
+"""process_turtle_chase.py checked against an independent computation.
 
-Bags are generated with tools/make_chase_bags.py (both session kinds, several target types,
-compressed) or written by hand in the test; the expected statistics and statuses are
-computed here with rosbag's own reader and numpy.
+It runs as a user runs it (its executable) on both session kinds and for the first of two
+runs that must write the same bag; the other checks call its main() in this process
+(lab3_testing.in_process), which saves a start-up each. Bags are generated with
+tools/make_chase_bags.py's main (both session kinds, several target types, compressed) or
+written by hand in the test; the expected statistics and statuses are computed here with
+rosbag's own reader and numpy.
 """
 import os
 import re
-import subprocess
 
 import pytest
 import rosbag
 
+import process_turtle_chase
 from lab3_0036465831.standins import chase_recording
 from lab3_testing.paths import REPO
-from lab3_testing.chase_runs import (GENERATOR, PYTHON, REAL_BAG, check_processed_bag, digest,
-                                     expected_stdout, generate, independent_expectation,
-                                     run_script)
+from lab3_testing.chase_runs import (REAL_BAG, check_processed_bag, digest,
+                                     expected_stdout, independent_expectation, run_script)
+from lab3_testing.in_process import generate_chase, run_main
+
+# Where the length of the chase is not the point (a target type, a compression): a few
+# seconds, 500 chaser poses (the target seen in most), in one chunk as the 20 s ones are.
+SHORT_SECONDS = 8
+
+
+def run_chase(*args, cwd=None):
+    """The script's main() on ``args`` in this process: a CompletedProcess, as run_script."""
+    return run_main(process_turtle_chase.main, args, cwd=cwd)
 
 
 @pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)
@@ -39,7 +51,7 @@ def test_both_session_kinds_print_and_write_exactly(sessions, kind):
 
 def test_absolute_and_nested_paths_are_printed_as_given(sessions, tmp_path):
     bag_path = sessions['second_turtle']
-    result = run_script(bag_path, '/turtle2/pose', cwd=str(tmp_path))
+    result = run_chase(bag_path, '/turtle2/pose', cwd=str(tmp_path))
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
     assert lines[0] == 'Processing input bag: %s' % bag_path
@@ -49,19 +61,23 @@ def test_absolute_and_nested_paths_are_printed_as_given(sessions, tmp_path):
 def test_a_second_run_replaces_the_processed_bag(sessions):
     bag_path = sessions['mouse']
     first = run_script(bag_path, '/mouse/pose')
+    assert first.returncode == 0, first.stderr
     output = bag_path[:-4] + '_processed.bag'
     first_digest = digest(output)
-    second = run_script(bag_path, '/mouse/pose')
+    # The second run is main() in this process: one with another hash seed than the first.
+    second = run_chase(bag_path, '/mouse/pose')
     assert second.returncode == 0 and second.stdout == first.stdout
     assert digest(output) == first_digest  # deterministic
 
 
 @pytest.mark.parametrize('target_type', chase_recording.TARGET_TYPES[1:])
 def test_any_target_type_with_a_position(tmp_path, target_type):
-    bag_path = generate(tmp_path, 'mouse', 6, '--target-type', target_type)
-    result = run_script(bag_path, '/mouse/pose')
+    bag_path = generate_chase(tmp_path, 'mouse', 6, SHORT_SECONDS, '--target-type',
+                              target_type)
+    result = run_chase(bag_path, '/mouse/pose')
     assert result.returncode == 0, result.stderr
     expected = independent_expectation(bag_path, '/mouse/pose')
+    assert (expected['to_target'] >= 0.0).any()  # the target of this type is there
     output = bag_path[:-4] + '_processed.bag'
     assert result.stdout.splitlines() == expected_stdout(bag_path, '/mouse/pose', expected,
                                                          output)
@@ -70,12 +86,13 @@ def test_any_target_type_with_a_position(tmp_path, target_type):
 
 @pytest.mark.parametrize('compression', ['bz2', 'lz4'])
 def test_compressed_input_gives_the_same_result(tmp_path, compression):
-    plain = generate(tmp_path / 'plain', 'second_turtle', 8)
-    packed = generate(tmp_path / compression, 'second_turtle', 8, '--compression', compression)
+    plain = generate_chase(tmp_path / 'plain', 'second_turtle', 8, SHORT_SECONDS)
+    packed = generate_chase(tmp_path / compression, 'second_turtle', 8, SHORT_SECONDS,
+                            '--compression', compression)
     with rosbag.Bag(packed) as bag:
         assert bag.get_compression_info().compression == compression
-    plain_result = run_script(plain, '/turtle2/pose')
-    packed_result = run_script(packed, '/turtle2/pose')
+    plain_result = run_chase(plain, '/turtle2/pose')
+    packed_result = run_chase(packed, '/turtle2/pose')
     assert packed_result.returncode == 0, packed_result.stderr
     assert packed_result.stdout.splitlines()[1:-1] == plain_result.stdout.splitlines()[1:-1]
     check_processed_bag(packed[:-4] + '_processed.bag',
@@ -87,7 +104,7 @@ def test_compressed_input_gives_the_same_result(tmp_path, compression):
 def test_real_turtlesim_recording(tmp_path):
     link = tmp_path / 'turtle_tf_chase_2014-03-31.bag'
     link.symlink_to(REAL_BAG)  # the output goes beside the input, not into shared data
-    result = run_script(link.name, '/turtle2/pose', cwd=str(tmp_path))
+    result = run_chase(link.name, '/turtle2/pose', cwd=str(tmp_path))
     assert result.returncode == 0, result.stderr
     expected = independent_expectation(REAL_BAG, '/turtle2/pose')
     assert len(expected['times']) == 1344
@@ -102,10 +119,8 @@ def test_committed_processed_bags_are_up_to_date(tmp_path):
     seed = re.search(r'^CHASE_SEED := (\d+)$', text, re.M).group(1)
     duration = re.search(r'^CHASE_DURATION := (\d+)$', text, re.M).group(1)
     for kind in chase_recording.SESSION_KINDS:
-        raw = subprocess.run([PYTHON, GENERATOR, '--kind', kind, '--seed', seed, '--duration',
-                              duration, '--out-dir', str(tmp_path)], stdout=subprocess.PIPE,
-                             check=True, universal_newlines=True).stdout.strip()
-        assert run_script(raw, chase_recording.TARGET_TOPICS[kind]).returncode == 0
+        raw = generate_chase(tmp_path, kind, seed, duration)
+        assert run_chase(raw, chase_recording.TARGET_TOPICS[kind]).returncode == 0
         name = os.path.basename(raw)[:-4] + '_processed.bag'
         committed = os.path.join(REPO, 'bags', name)
         assert os.path.exists(committed), 'run make chase-bags'

@@ -1,5 +1,9 @@
 """process_turtle_chase.py on bad input: one clear line on stderr, no traceback, no partial
 or clobbered output; and small hand-made chases whose statistics are computed by hand.
+
+The script's main() runs in this process (lab3_testing.in_process), except where the
+process is the point: a limit set on it (a full disk), root's read override dropped from it,
+and rosbag's per-process message types (the broken definitions).
 """
 import math
 import os
@@ -16,10 +20,17 @@ import pytest
 import rosbag
 from geometry_msgs.msg import Twist
 
+import process_turtle_chase
 from lab3_0036465831.standins import chase_recording
 from lab3_testing.processes import without_read_override
-from lab3_testing.chase_runs import (GENERATOR, PYTHON, SCRIPT, check_processed_bag, digest,
+from lab3_testing.chase_runs import (SCRIPT, check_processed_bag, digest,
                                      expected_stdout, independent_expectation, run_script)
+from lab3_testing.in_process import generate_chase, run_main
+
+
+def run_chase(*args):
+    """The script's main() on ``args`` in this process: a CompletedProcess, as run_script."""
+    return run_main(process_turtle_chase.main, args)
 
 
 def assert_one_line_error(result, pattern, status=1):
@@ -33,7 +44,7 @@ def assert_one_line_error(result, pattern, status=1):
 
 @pytest.mark.parametrize('args', [[], ['only_a.bag'], ['a.bag', '/turtle2/pose', 'extra']])
 def test_wrong_number_of_arguments(args):
-    result = run_script(*args)
+    result = run_chase(*args)
     assert result.returncode == 2
     assert result.stdout == ''
     assert result.stderr.startswith(
@@ -69,7 +80,7 @@ def test_a_directory_in_the_way_of_the_output(sessions, tmp_path):
     bag_path = str(tmp_path / 'chase.bag')
     shutil.copyfile(sessions['mouse'], bag_path)
     os.mkdir(bag_path[:-4] + '_processed.bag')
-    assert_one_line_error(run_script(bag_path, '/mouse/pose'), 'a directory of that name')
+    assert_one_line_error(run_chase(bag_path, '/mouse/pose'), 'a directory of that name')
     assert sorted(os.listdir(str(tmp_path))) == ['chase.bag', 'chase_processed.bag']
 
 
@@ -91,11 +102,11 @@ def test_full_disk_leaves_no_partial_output(sessions, tmp_path):
 
 
 def test_missing_bag(tmp_path):
-    result = run_script(str(tmp_path / 'nothing.bag'), '/turtle2/pose')
+    result = run_chase(str(tmp_path / 'nothing.bag'), '/turtle2/pose')
     assert_one_line_error(result, r'error: no such file: .*nothing\.bag')
     assert os.listdir(str(tmp_path)) == []
     # The bag is named before its output (whose folder is missing too).
-    result = run_script(str(tmp_path / 'no_folder' / 'nothing.bag'), '/turtle2/pose')
+    result = run_chase(str(tmp_path / 'no_folder' / 'nothing.bag'), '/turtle2/pose')
     assert_one_line_error(result, r'error: no such file: .*no_folder/nothing\.bag$')
 
 
@@ -105,7 +116,7 @@ def test_every_spelling_of_a_topic_is_read(tmp_path):
              for i in range(6)]
     target = [('turtle2/pose', chaser_pose(0, 4), 99)]
     bag_path = write_bag(tmp_path / 'spelt.bag', target + poses)
-    result = run_script(bag_path, '/turtle2/pose')
+    result = run_chase(bag_path, '/turtle2/pose')
     assert result.returncode == 0, result.stderr
     assert result.stdout.splitlines()[3] == 'Covered distance: 5.00 TurtleSim units'
     with rosbag.Bag(bag_path[:-4] + '_processed.bag') as processed:
@@ -116,14 +127,14 @@ def test_every_spelling_of_a_topic_is_read(tmp_path):
 
 def test_directory_instead_of_a_bag(tmp_path):
     (tmp_path / 'folder.bag').mkdir()
-    assert_one_line_error(run_script(str(tmp_path / 'folder.bag'), '/t'), 'is a directory')
+    assert_one_line_error(run_chase(str(tmp_path / 'folder.bag'), '/t'), 'is a directory')
 
 
 def test_empty_file(tmp_path):
     bag_path = tmp_path / 'empty.bag'
     bag_path.write_bytes(b'')
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/t'),
+    assert_one_line_error(run_chase(str(bag_path), '/t'),
                           r'cannot read bag .*empty\.bag: empty file')
     assert_untouched(output, tmp_path)
 
@@ -132,7 +143,7 @@ def test_not_a_bag(tmp_path):
     bag_path = tmp_path / 'notes.bag'
     bag_path.write_text('these are my notes, not a recording\n' * 50)
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/t'),
+    assert_one_line_error(run_chase(str(bag_path), '/t'),
                           r'cannot read bag .*notes\.bag: This does not appear to be a bag file')
     assert_untouched(output, tmp_path)
 
@@ -159,7 +170,7 @@ def test_unindexed_bag_left_by_a_killed_recorder(tmp_path):
     bag.close()
     before = digest(str(killed))
     output = prepared_output(str(killed))
-    assert_one_line_error(run_script(str(killed), '/turtle2/pose'),
+    assert_one_line_error(run_chase(str(killed), '/turtle2/pose'),
                           r'killed\.bag has no index that rosbag can read .*: bag_recover\.py '
                           r'.*killed\.bag writes .* \(rosbag reindex keeps only')
     assert_untouched(output, tmp_path)
@@ -170,7 +181,7 @@ def test_bag_without_the_chaser_pose(tmp_path):
     bag_path = write_bag(tmp_path / 'no_chaser.bag',
                          [('/turtle2/pose', chaser_pose(1, 1), 100 + i) for i in range(5)])
     output = prepared_output(bag_path)
-    result = run_script(bag_path, '/turtle2/pose')
+    result = run_chase(bag_path, '/turtle2/pose')
     assert_one_line_error(result, r'has no /turtle1/pose messages.*topics in it: /turtle2/pose')
     assert_untouched(output, tmp_path)
 
@@ -181,7 +192,7 @@ def test_target_of_a_type_without_a_position(tmp_path):
                           ('/turtle1/cmd_vel', Twist(), 100.5),
                           ('/turtle1/pose', chaser_pose(2, 1), 101)])
     output = prepared_output(bag_path)
-    result = run_script(bag_path, '/turtle1/cmd_vel')
+    result = run_chase(bag_path, '/turtle1/cmd_vel')
     assert_one_line_error(result, 'geometry_msgs/Twist, which has no x and y')
     assert_untouched(output, tmp_path)
 
@@ -223,10 +234,7 @@ def test_a_broken_definition_of_a_known_md5sum_is_read_by_that_md5sum(tmp_path):
 
 def test_damaged_bag_leaves_no_output(tmp_path, sessions):
     bag_path = tmp_path / 'damaged.bag'
-    subprocess.run([PYTHON, GENERATOR, '--kind', 'second_turtle', '--seed', '9', '--duration',
-                    '8', '--out-dir', str(tmp_path / 'src'), '--compression', 'bz2'], check=True,
-                   stdout=subprocess.PIPE)
-    source = os.path.join(str(tmp_path / 'src'), os.listdir(str(tmp_path / 'src'))[0])
+    source = generate_chase(tmp_path / 'src', 'second_turtle', 9, 8, '--compression', 'bz2')
     shutil.copyfile(source, str(bag_path))
     with rosbag.Bag(str(bag_path)) as bag:
         header = bag._chunk_headers[bag._chunks[-1].pos]
@@ -234,7 +242,7 @@ def test_damaged_bag_leaves_no_output(tmp_path, sessions):
         bag_file.seek(header.data_pos + header.compressed_size // 2)
         bag_file.write(b'\xff' * 256)
     output = prepared_output(bag_path)
-    assert_one_line_error(run_script(str(bag_path), '/turtle2/pose'),
+    assert_one_line_error(run_chase(str(bag_path), '/turtle2/pose'),
                           r'cannot read bag .*damaged\.bag: OSError: Invalid data stream')
     assert_untouched(output, tmp_path)
 
@@ -242,7 +250,7 @@ def test_damaged_bag_leaves_no_output(tmp_path, sessions):
 def test_target_topic_absent_warns_and_every_status_is_minus_one(sessions, tmp_path):
     bag_path = str(tmp_path / 'chase.bag')
     shutil.copyfile(sessions['second_turtle'], bag_path)
-    result = run_script(bag_path, '/turtle3/pose')
+    result = run_chase(bag_path, '/turtle3/pose')
     assert result.returncode == 0
     warning = result.stderr.strip().splitlines()
     assert len(warning) == 1 and 'Traceback' not in result.stderr
@@ -259,7 +267,7 @@ def test_target_topic_absent_warns_and_every_status_is_minus_one(sessions, tmp_p
 def test_one_single_chaser_pose(tmp_path):
     bag_path = write_bag(tmp_path / 'single.bag', [('/turtle2/pose', chaser_pose(4, 5), 99.5),
                                                    ('/turtle1/pose', chaser_pose(1, 1), 100)])
-    result = run_script(bag_path, '/turtle2/pose')
+    result = run_chase(bag_path, '/turtle2/pose')
     assert result.returncode == 0
     assert result.stdout.splitlines()[3:] == [
         'Covered distance: 0.00 TurtleSim units',
@@ -281,7 +289,7 @@ def test_hand_computed_chase(tmp_path):
         ('/turtle2/pose', chaser_pose(4, 9), 11.5),
         ('/turtle1/pose', chaser_pose(7, 9), 14.0),   # travelled 10, 3 from the target
     ])
-    result = run_script(bag_path, 'turtle2/pose')  # a relative topic name works too
+    result = run_chase(bag_path, 'turtle2/pose')  # a relative topic name works too
     assert result.returncode == 0, result.stderr
     assert result.stdout.splitlines()[1:6] == [
         'Target pose topic: turtle2/pose',
@@ -307,7 +315,7 @@ def test_non_finite_poses_are_left_out_with_one_warning(tmp_path):
         ('/turtle1/pose', chaser_pose(4, inf), 12.0),  # the same
         ('/turtle1/pose', chaser_pose(4, 5), 14.0),    # 5 from (1, 1); on the target
     ])
-    result = run_script(bag_path, '/turtle2/pose')
+    result = run_chase(bag_path, '/turtle2/pose')
     assert result.returncode == 0, result.stderr
     assert result.stdout.splitlines()[3:6] == [
         'Covered distance: 5.00 TurtleSim units',

@@ -1,7 +1,9 @@
 """The chase plot: its data series against closed-form chases, and --plot of the script.
 
-The series are read back from the figure's own artists (Line2D data), the script runs as a
-user runs it, without a display; memory and decimation are checked on long chases.
+The series are read back from the figure's own artists (Line2D data); the script runs as a
+user runs it, without a display, on a Lab 2 recording, and its main() is called in this
+process (lab3_testing.in_process) for the plot's title, bad plot names and a bad bag;
+memory and decimation are checked on long chases.
 """
 import math
 import os
@@ -15,9 +17,11 @@ import numpy as np
 import pytest
 import rosbag
 
+import process_turtle_chase
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.standins import chase_recording
+from lab3_testing.in_process import run_main
 from lab3_testing.paths import REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
@@ -128,17 +132,25 @@ def _write_circle_bag(path, poses=600):
 
 
 def _run(*args):
+    """The script as a user runs it, without a display."""
     env = {k: v for k, v in os.environ.items() if k not in ('DISPLAY', 'MPLBACKEND')}
     return subprocess.run([SCRIPT] + list(args), stdout=subprocess.PIPE,
                           stderr=subprocess.PIPE, universal_newlines=True, timeout=120, env=env)
 
 
+def _main(*args):
+    """The script's main() in this process (the figure is drawn on the Agg canvas, with no
+    display whatever the environment): a CompletedProcess, as _run."""
+    return run_main(process_turtle_chase.main, args)
+
+
 def test_script_plot_comes_from_the_same_pass(tmp_path):
     bag = _write_circle_bag(tmp_path / 'circle.bag')
-    plain = _run(bag, '/turtle2/pose')
+    plain = _main(bag, '/turtle2/pose')
+    assert plain.returncode == 0, plain.stderr
     shutil.move(bag[:-4] + '_processed.bag', str(tmp_path / 'first_processed.bag'))
     out = str(tmp_path / 'circle.svg')
-    plotted = _run(bag, '/turtle2/pose', '--plot', out)
+    plotted = _main(bag, '/turtle2/pose', '--plot', out)
     assert plotted.returncode == 0, plotted.stderr
     assert plotted.stdout == plain.stdout and len(plotted.stdout.splitlines()) == 7
     with open(out) as stream:
@@ -172,7 +184,7 @@ def test_bad_plot_names_one_line_and_nothing_written(tmp_path, plot, match):
         (tmp_path / 'in_the_way' / 'x.png').mkdir()
         plot = 'in_the_way/x.png'
     before = sorted(os.listdir(str(tmp_path)))
-    result = _run(bag, '/turtle2/pose', '--plot', str(tmp_path / plot))
+    result = _main(bag, '/turtle2/pose', '--plot', str(tmp_path / plot))
     assert result.returncode == 1 and result.stdout == ''
     assert result.stderr.count('\n') == 1 and 'Traceback' not in result.stderr
     assert re.search(match, result.stderr), result.stderr
@@ -186,7 +198,7 @@ def test_a_bad_bag_with_plot_writes_no_picture(tmp_path):
     bag = tmp_path / 'broken.bag'
     bag.write_bytes(b'#ROSBAG V2.0\nbroken')
     out = tmp_path / 'chase.png'
-    result = _run(str(bag), '/turtle2/pose', '--plot', str(out))
+    result = _main(str(bag), '/turtle2/pose', '--plot', str(out))
     assert result.returncode == 1 and result.stderr.count('\n') == 1
     assert not out.exists()
 

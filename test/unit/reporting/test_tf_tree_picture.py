@@ -2,7 +2,9 @@
 
 The graph is checked before it is drawn (the Picture and its DOT text) and after Graphviz
 laid it out (``dot -Tplain`` gives every box's position): root above child, separate
-trees side by side. The script runs as a user runs it, without a display.
+trees side by side. The script runs as a user runs it, without a display, on the FER bag;
+its main() is called in this process (lab3_testing.in_process), in the environment each
+case sets, for the other formats and the bad input.
 """
 import os
 import re
@@ -16,10 +18,12 @@ from genpy.dynamic import generate_dynamic
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
+import bag_tf_tree
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import tf_tree, tf_tree_picture
 from lab3_testing.bags import drop_index
 from lab3_testing.compiled_ros import module
+from lab3_testing.in_process import run_main
 from lab3_testing.paths import REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_tf_tree.py')
@@ -191,6 +195,19 @@ def _headless_env(**changes):
     return env
 
 
+def _main(monkeypatch, *args, env):
+    """The script's main() in this process with os.environ set to ``env`` (which the dot
+    program it runs gets): a CompletedProcess, as _run."""
+    for name in set(os.environ) - set(env):
+        monkeypatch.delenv(name)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    try:
+        return run_main(bag_tf_tree.main, args)
+    finally:
+        monkeypatch.undo()
+
+
 @pytest.mark.skipif(not os.path.exists(FER_BAG), reason='make data writes the FER bag')
 def test_script_draws_the_fer_bag_headless_to_the_default_name(tmp_path):
     result = _run(FER_BAG, cwd=str(tmp_path), env=_headless_env())
@@ -204,11 +221,11 @@ def test_script_draws_the_fer_bag_headless_to_the_default_name(tmp_path):
 
 @pytest.mark.parametrize('fmt, magic', [('svg', b'<?xml'), ('pdf', b'%PDF'),
                                         ('dot', b'digraph')])
-def test_other_formats_by_extension(tmp_path, fmt, magic):
+def test_other_formats_by_extension(tmp_path, monkeypatch, fmt, magic):
     path = str(tmp_path / 'two.bag')
     _two_tree_bag(path)
     out = tmp_path / ('tree.' + fmt)
-    result = _run(path, '-o', str(out), env=_headless_env())
+    result = _main(monkeypatch, path, '-o', str(out), env=_headless_env())
     assert result.returncode == 0, result.stderr
     assert out.read_bytes().startswith(magic)
 
@@ -261,10 +278,10 @@ def _bad(tmp_path, kind):
     ('no dot program', "cannot run Graphviz's dot program"),
     ('dot fails', 'dot could not draw .*: Error: out of fonts'),
 ])
-def test_bad_input_one_line_nonzero_and_no_picture(tmp_path, kind, match):
+def test_bad_input_one_line_nonzero_and_no_picture(tmp_path, monkeypatch, kind, match):
     bag, out, env = _bad(tmp_path, kind)
     before = set(os.listdir(str(tmp_path)))
-    result = _run(bag, '-o', out, env=env)
+    result = _main(monkeypatch, bag, '-o', out, env=env)
     assert result.returncode == 1
     assert result.stderr.count('\n') == 1 and 'Traceback' not in result.stderr
     assert result.stderr.startswith('bag_tf_tree.py: error: ')
