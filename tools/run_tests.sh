@@ -177,10 +177,15 @@ trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 130' INT
 trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 143' TERM
 start_background() {  # each stage's output and status go to files; finish_background reports
   [ "${#alongside[@]}" -gt 0 ] && [ -z "$background_pid" ] || return 0
-  echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"
   # Once its stages are done, the lane takes suites from the rostest queue too (when the
   # rostest stage is still to come or under way).
-  if [ -z "$rostests_done" ]; then queue_rostests; else : > "$queue"; fi
+  if [ -z "$rostests_done" ]; then
+    echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"
+    queue_rostests
+  else
+    echo "=== ${alongside[*]} (in the background; the output follows)"
+    : > "$queue"
+  fi
   (
     for stage in "${alongside[@]}"; do
       start=$SECONDS

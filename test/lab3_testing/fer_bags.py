@@ -2,9 +2,11 @@
 
 Generating the whole bag takes a while (ray casting ten thousand scans); the tests that read
 it share one generation (a session fixture in test/unit/conftest.py), and the check that
-the tool is deterministic compares a generation with the one `make data` wrote when that
-one is newer than every source it could depend on.
+the tool is deterministic compares a generation with another run's, kept while no source
+it could depend on is newer: `make data`'s, or one kept in the workspace for another
+Python.
 """
+import hashlib
 import os
 import sys
 
@@ -37,15 +39,31 @@ def _newest_source():
     return newest
 
 
-def made_by_make_data():
-    """Return data/'s FER bag when it is newer than every source and this is the Python
-    make data runs (the machine's), else None.
+def another_generation(scratch):
+    """Return the path of a FER bag that another run of the tool wrote.
 
-    On another Python (the Noetic lane's 3.8 and its numpy) the last bits of some poses
-    differ: the bag is the same tool's output, not the same bytes.
+    On the Python make data runs the tool with (the machine's), that is data/'s bag when it
+    is newer than every source. On another Python (the Noetic lane's 3.8 and its numpy,
+    whose last bits of some poses differ: the bag is the same tool's output, not the same
+    bytes) it is a generation kept in the workspace for that interpreter, made again when a
+    source is newer. Otherwise the tool runs again into ``scratch``.
     """
-    if os.path.realpath(sys.executable) != os.path.realpath(MAKE_DATA_PYTHON):
-        return None
-    if os.path.isfile(paths.FER_BAG) and os.path.getmtime(paths.FER_BAG) > _newest_source():
-        return paths.FER_BAG
-    return None
+    if os.path.realpath(sys.executable) == os.path.realpath(MAKE_DATA_PYTHON):
+        if _fresh(paths.FER_BAG):
+            return paths.FER_BAG
+        return generate(scratch)
+    workspace = os.environ.get('LAB3_WS')
+    if not workspace:
+        return generate(scratch)
+    folder = os.path.join(workspace, 'fer_bags', 'python%d.%d-%s' % (
+        sys.version_info[0], sys.version_info[1],
+        hashlib.sha1(os.path.realpath(sys.executable).encode()).hexdigest()[:10]))
+    kept = os.path.join(folder, NAME)
+    if not _fresh(kept):
+        os.makedirs(folder, exist_ok=True)
+        generate(folder)
+    return kept
+
+
+def _fresh(path):
+    return os.path.isfile(path) and os.path.getmtime(path) > _newest_source()

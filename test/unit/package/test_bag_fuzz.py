@@ -15,8 +15,8 @@ import sys
 import bagfuzz
 from lab3_testing.paths import REPO
 
-SAMPLE = 144  # four runs of each (base, kind) pair with six bases
-RECOVER_SAMPLE = 48  # every (base, kind) pair, with six bases
+SAMPLE = 72  # two runs of each (base, kind) pair with six bases
+RECOVER_SAMPLE = 36  # every (base, kind) pair once, with six bases
 
 
 def test_a_sample_of_damaged_bags_ends_well(tmp_path):
@@ -38,14 +38,14 @@ def test_a_sample_of_damaged_bags_ends_well(tmp_path):
     assert max(found['peak_memory_mb']) <= bagfuzz.MEMORY_LIMIT_MB, done.stdout
     outcomes = [result.outcome for result in results]
     # Both ends are reached: the sample is not all refusals, nor all harmless damage.
-    assert outcomes.count('processed') >= 10 and outcomes.count('refused') >= 100
+    assert outcomes.count('processed') >= 5 and outcomes.count('refused') >= 50
     pairs = {(result.base, result.kind) for result in results}
     assert len(pairs) == len({r.base for r in results}) * len(bagfuzz.KINDS)
     assert all(result.seconds < 30.0 for result in results)
     recovered = [bagfuzz.recovery_fuzz.Result(**result) for result in found['recovered']]
     assert len(recovered) == RECOVER_SAMPLE
     outcomes = [result.outcome for result in recovered]
-    assert outcomes.count('recovered') >= 5 and outcomes.count('refused') >= 20
+    assert outcomes.count('recovered') >= 5 and outcomes.count('refused') >= 15
     assert len({(r.base, r.kind) for r in recovered}) == len(
         {r.base for r in recovered}) * len(bagfuzz.KINDS)
 

@@ -228,12 +228,9 @@ def test_ground_truth_files_are_beside_the_bag(generated):
 
 
 def test_same_seed_same_bytes(generated, tmp_path):
-    # make data's bag, when no source is newer, is another run of the tool (in another
-    # process: another hash seed too); else the tool runs again here.
-    again = fer_bags.made_by_make_data()
-    if again is None:
-        again = str(tmp_path / 'again.bag')
-        assert make_fer_bag.main(['--output', again]) == 0
+    # Another run of the tool: make data's bag or one kept for this Python (another process:
+    # another hash seed too) while no source is newer; else the tool runs again.
+    again = fer_bags.another_generation(tmp_path)
 
     def digest(path):
         with open(path, 'rb') as stream:
