@@ -7,13 +7,9 @@ as Ctrl-C does.
 """
 import contextlib
 import os
-import signal
-import tempfile
 from typing import Iterator, Optional
 
 from lab3_0036465831.errors import Lab3Error
-
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
 @contextlib.contextmanager
@@ -36,19 +32,20 @@ def atomic_output(path: str, mode: Optional[int] = None) -> Iterator[str]:
         raise Lab3Error('cannot write %s: a directory of that name is in the way' % path)
     name, extension = os.path.splitext(os.path.basename(path))
     tmp_path = None
-    # Stop signals (Ctrl-C, kill) wait while the temporary file is made and named, so that
-    # the finally below always knows the file it must remove.
-    held = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
     try:
-        try:
-            fd, tmp_path = tempfile.mkstemp(prefix='.%s.' % name, suffix='.tmp' + extension,
-                                            dir=directory)
-            os.close(fd)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        # The name is known before the file exists, so that a stop (Ctrl-C, a kill) at any
+        # point leaves the finally below knowing what to remove.
+        while True:
+            tmp_path = os.path.join(directory, '.%s.%s.tmp%s' % (
+                name, os.urandom(6).hex(), extension))
+            try:
+                os.close(os.open(tmp_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+                break
+            except FileExistsError:
+                continue
         yield tmp_path
         if mode is None:
-            # mkstemp makes the file private; give it the mode a new file gets.
+            # The file was made private; give it the mode a new file gets.
             umask = os.umask(0)
             os.umask(umask)
             mode = 0o666 & ~umask

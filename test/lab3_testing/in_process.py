@@ -59,7 +59,7 @@ def run_main(main, args, cwd=None):
 
 def generate_chase(out_dir, kind, seed=5, duration=20, *options):
     """Make a chase recording with tools/make_chase_bags.py's main; return its path."""
-    import make_chase_bags  # tools/ is on sys.path (test/conftest.py)
+    import make_chase_bags  # tools/ is on the path (test/conftest.py)
     result = run_main(make_chase_bags.main, ['--kind', kind, '--seed', seed, '--duration',
                                              duration, '--out-dir', out_dir] + list(options))
     assert result.returncode == 0 and result.stderr == '', result.stderr

@@ -1,9 +1,7 @@
 """output_file.atomic_output: a file is written whole under a temporary name, or not at all."""
 import errno
 import os
-import signal
 import stat
-import tempfile
 
 import pytest
 
@@ -77,28 +75,21 @@ def test_an_oserror_that_no_file_system_raises_is_the_blocks_own(tmp_path):
 
 
 class _Stopped(Exception):
-    """What the test's SIGTERM handler raises (as cli.run_command's raises Terminated)."""
+    """What a stop signal's handler raises (as cli.run_command's raises Terminated)."""
 
 
-def _stop(signum, frame):
-    raise _Stopped()
+def test_a_stop_as_the_temporary_file_is_created_leaves_nothing(tmp_path, monkeypatch):
+    """A stop whose handler runs once the temporary file exists, before the call that made
+    it returns (Ctrl-C or a kill then: Python runs the handler at its next line, in the
+    main thread): the file is removed all the same."""
+    create = os.open
 
-
-def test_a_stop_signal_while_the_temporary_file_is_made_leaves_nothing(tmp_path, monkeypatch):
-    """kill arriving between the temporary file's creation and its name being known."""
-    make = tempfile.mkstemp
-
-    def made_then_killed(*args, **kwargs):
-        made = make(*args, **kwargs)
-        os.kill(os.getpid(), signal.SIGTERM)
-        return made
-    monkeypatch.setattr(tempfile, 'mkstemp', made_then_killed)
-    previous = signal.signal(signal.SIGTERM, _stop)
-    try:
-        with pytest.raises(_Stopped):
-            with atomic_output(str(tmp_path / 'out.txt')) as tmp:
-                with open(tmp, 'w') as stream:
-                    stream.write('never complete')
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    def created_then_stopped(*args, **kwargs):
+        create(*args, **kwargs)
+        raise _Stopped()
+    monkeypatch.setattr(os, 'open', created_then_stopped)
+    with pytest.raises(_Stopped):
+        with atomic_output(str(tmp_path / 'out.txt')) as tmp:
+            with open(tmp, 'w') as stream:
+                stream.write('never complete')
     assert os.listdir(str(tmp_path)) == []
