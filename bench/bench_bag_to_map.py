@@ -23,11 +23,10 @@ import sys
 import tempfile
 import time
 
-import rosbag
-
 from lab3_0036465831.arguments import whole_number
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
+from lab3_0036465831.ros_io.scan_topics import scan_topics
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..'))
 SCRIPT = os.path.join(REPO, 'scripts', 'bag_to_map.py')
@@ -56,11 +55,10 @@ def measure(command):
 
 
 def scan_topic(bag_path):
-    """The bag's only LaserScan topic (what bag_to_map.py maps by default), by rosbag alone."""
+    """The bag's only LaserScan topic (what bag_to_map.py maps by default)."""
     try:
-        with bagio.reading_errors(bag_path), rosbag.Bag(bag_path) as bag:
-            topics = [name for name, topic in bag.get_type_and_topic_info().topics.items()
-                      if topic.msg_type == 'sensor_msgs/LaserScan']
+        with bagio.open_bag(bag_path) as bag:
+            topics = scan_topics(bag)
     except Lab3Error as err:
         raise SystemExit('bench_bag_to_map.py: error: %s' % err) from None
     if len(topics) != 1:

@@ -14,7 +14,7 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
 from lab3_0036465831.ros_io.scan_topics import choose_scan_topic, scan_topics
-from lab3_0036465831.ros_io.frames import canonical_topic, normalize_frame_id
+from lab3_0036465831.ros_io.frames import normalize_frame_id
 from lab3_0036465831.reporting.tf_tree import (
     TF_STATIC_TOPIC, Edge, TfTree, Transform, read_tf_tree)
 
@@ -194,7 +194,7 @@ def _latched(bag) -> Optional[bool]:
     None when the bag has no /tf_static (either spelling). The headers come with the
     messages (``return_connection_header``); the first unlatched one ends the reading.
     """
-    topics = [name for name in bagio.bag_topics(bag) if canonical_topic(name) == TF_STATIC_TOPIC]
+    topics = bagio.topic_names(bag, TF_STATIC_TOPIC)
     if not topics:
         return None
     messages = bag.read_messages(topics=topics, raw=True, return_connection_header=True)

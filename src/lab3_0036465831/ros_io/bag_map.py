@@ -229,8 +229,7 @@ def load_tf(bag, bag_name: str, progress: Optional[Callable[[float], None]] = No
     """Read every transform of an open ``rosbag.Bag`` into a :class:`BagTf`."""
     tf = BagTf()
     # Every spelling of /tf and /tf_static: tf1-era bags may record 'tf'.
-    topics = [name for name in bagio.bag_topics(bag)
-              if canonical_topic(name) in (TF_TOPIC, TF_STATIC_TOPIC)]
+    topics = bagio.topic_names(bag, TF_TOPIC) + bagio.topic_names(bag, TF_STATIC_TOPIC)
     for topic, data in _raw_messages(bag, topics, TFMessage, bag_name, progress):
         # Deserialized into tf2_msgs' own class (rosbag's would be one made from the bag's
         # definition, which tf2 warns about).

@@ -221,19 +221,26 @@ def minor_steps(column: np.ndarray, ax: np.ndarray, ay: np.ndarray, error: np.nd
 
     For the walk with error term ``error`` at column 0 (see :func:`line_cells`): along x
     (``x_major``), the y steps done before the x step into ``column`` and before the x step
-    out of it; along y, the same with x and y swapped.
+    out of it; along y, the same with x and y swapped. Entering column c is leaving c - 1.
     """
-    with np.errstate(divide='ignore', invalid='ignore'):
-        twice_ax, twice_ay = np.maximum(2 * ax, 1), np.maximum(2 * ay, 1)
-        # y steps are taken while error + 2 ay i - 2 ax j >= 0.
-        y_after = np.maximum(0, (error + 2 * ay * column) // twice_ax + 1)
-        y_before = np.where(column > 0,
-                            np.maximum(0, (error + 2 * ay * (column - 1)) // twice_ax + 1), 0)
-        # x steps are taken while error + 2 ay i - 2 ax j < 0.
-        x_after = np.maximum(0, -((error - 2 * ax * column) // twice_ay))
-        x_before = np.where(column > 0,
-                            np.maximum(0, -((error - 2 * ax * (column - 1)) // twice_ay)), 0)
-    return np.where(x_major, y_before, x_before), np.where(x_major, y_after, x_after)
+    before = np.where(column > 0, minor_after(column - 1, ax, ay, error, x_major), 0)
+    return before, minor_after(column, ax, ay, error, x_major)
+
+
+def minor_after(column: np.ndarray, ax: np.ndarray, ay: np.ndarray, error: np.ndarray,
+                x_major: np.ndarray) -> np.ndarray:
+    """Return the minor-axis steps taken on leaving a major-axis column (see
+    :func:`minor_steps`), with one floor division.
+
+    y steps are taken while error + 2 ay i - 2 ax j >= 0: along x, ``(error + 2 ay c) // t
+    + 1``, which is ``(error + t + 2 ay c) // t`` (t = max(2 ax, 1)). x steps are taken
+    while error + 2 ay i - 2 ax j < 0: along y, ``-((error - 2 ax c) // t)``, which is
+    ``(t - 1 - error + 2 ax c) // t`` (t = max(2 ay, 1)). Both at least 0.
+    """
+    twice_ax, twice_ay = np.maximum(2 * ax, 1), np.maximum(2 * ay, 1)
+    base = np.where(x_major, error + twice_ax, twice_ay - 1 - error)
+    slope = np.where(x_major, 2 * ay, 2 * ax)
+    return np.maximum(0, (base + slope * column) // np.where(x_major, twice_ax, twice_ay))
 
 
 class OccupancyGrid:
@@ -308,9 +315,8 @@ class OccupancyGrid:
         return row, col
 
     def lookup(self, layer: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-        """Return ``layer`` at Stage cells (cx, cy); cells outside the grid are empty."""
+        """Return ``layer`` (bool) at Stage cells (cx, cy); cells outside the grid are empty."""
         rows, cols = np.asarray(cy) - self.y0_cell, np.asarray(cx) - self.x0_cell
         inside = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
-        result = np.zeros(np.shape(rows), dtype=bool)
-        result[inside] = layer[rows[inside], cols[inside]]
-        return result
+        # Every cell looked up (those outside at row 0, col 0), then masked: no gathering.
+        return layer[np.where(inside, rows, 0), np.where(inside, cols, 0)] & inside

@@ -23,7 +23,8 @@ from typing import Tuple
 import numpy as np
 
 from lab3_0036465831.geometry import dilate, pool_any
-from lab3_0036465831.standins.stage.grid import REGION_BITS, REGION_WIDTH, OccupancyGrid
+from lab3_0036465831.standins.stage.grid import (REGION_BITS, REGION_WIDTH, OccupancyGrid,
+                                                 minor_after)
 
 _CHUNK = 16            # columns along a beam's longer axis examined per pass near things
 _BLOCK = 8             # cells: the blocks of the map of free space
@@ -203,26 +204,6 @@ class _Beams:
         self.dist_y = np.zeros(self.count)
 
 
-def _minor_after(column: np.ndarray, ax: np.ndarray, ay: np.ndarray, error: np.ndarray,
-                 x_major: np.ndarray) -> np.ndarray:
-    """grid.minor_steps' second result (the minor steps taken on leaving ``column``), with
-    one floor division: along x, ``(error + 2 ay c) // t + 1`` is ``(error + t + 2 ay c) //
-    t`` (t = max(2 ax, 1)); along y, ``-((error - 2 ax c) // t)`` is ``(t - 1 - error + 2 ax
-    c) // t`` (t = max(2 ay, 1)); both at least 0."""
-    twice_ax, twice_ay = np.maximum(2 * ax, 1), np.maximum(2 * ay, 1)
-    base = np.where(x_major, error + twice_ax, twice_ay - 1 - error)
-    slope = np.where(x_major, 2 * ay, 2 * ax)
-    return np.maximum(0, (base + slope * column) // np.where(x_major, twice_ax, twice_ay))
-
-
-def _laser_lookup(grid: OccupancyGrid, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-    """grid.lookup of the laser's cells: cells outside the grid are empty."""
-    rows, cols = cy - grid.y0_cell, cx - grid.x0_cell
-    height, width = grid.laser.shape
-    inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
-    return grid.laser[np.where(inside, rows, 0), np.where(inside, cols, 0)] & inside
-
-
 def _region_lookup(grid: OccupancyGrid, regions: np.ndarray, cx: np.ndarray,
                    cy: np.ndarray) -> np.ndarray:
     rx = (cx >> REGION_BITS) - (grid.x0_cell >> REGION_BITS)
@@ -237,8 +218,8 @@ def _skip(beams: '_Beams', index: np.ndarray, columns: np.ndarray) -> np.ndarray
     """Move beams ``columns`` columns on through certainly free cells; return those ended."""
     if not index.size:
         return index
-    minor = _minor_after(columns - 1, beams.ax[index], beams.ay[index], beams.error[index],
-                         beams.x_major[index])
+    minor = minor_after(columns - 1, beams.ax[index], beams.ay[index], beams.error[index],
+                        beams.x_major[index])
     x_major = beams.x_major[index]
     moved_x = np.where(x_major, columns, minor)
     moved_y = np.where(x_major, minor, columns)
@@ -266,7 +247,7 @@ def _walk(grid, beams: _Beams, index: np.ndarray, ranges: np.ndarray,
     ax, ay = beams.ax[index, None], beams.ay[index, None]
     x_major = beams.x_major[index, None]
     column = np.arange(_CHUNK)[None, :]
-    after = _minor_after(column, ax, ay, beams.error[index, None], x_major)
+    after = minor_after(column, ax, ay, beams.error[index, None], x_major)
     before = np.zeros_like(after)           # grid.minor_steps: entering column c is
     before[:, 1:] = after[:, :-1]           # leaving column c - 1
     # Each column along the longer axis holds its first cell, and a second one where the
@@ -282,7 +263,7 @@ def _walk(grid, beams: _Beams, index: np.ndarray, ranges: np.ndarray,
     y_steps = np.where(x_major, side, along)
     cx = beams.cell[0, index, None] + beams.sx[index, None] * x_steps
     cy = beams.cell[1, index, None] + beams.sy[index, None] * y_steps
-    blocked = _laser_lookup(grid, cx, cy)
+    blocked = grid.lookup(grid.laser, cx, cy)
     leaves = ((cx >> REGION_BITS) != beams.region[0, index, None]) \
         | ((cy >> REGION_BITS) != beams.region[1, index, None])
     event = valid & (blocked | leaves)
