@@ -33,6 +33,52 @@ def as_in_a_terminal():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def _stopped(pid):
+    """Whether the process is stopped (SIGSTOP has taken effect: state T in /proc)."""
+    with open('/proc/%d/stat' % pid) as stat:
+        return stat.read().rpartition(')')[2].split()[0] in ('T', 't')
+
+
+def signal_while_writing(command, folder, signum, timeout=120.0):
+    """Run ``command`` as from a terminal and send it ``signum`` while it writes its output:
+    while a temporary file ('.tmp' in its name) is in ``folder``.
+
+    Each look at the folder is made with the command frozen (SIGSTOP, and its state read
+    until it is stopped), so the file seen is one it is still writing when the signal is
+    sent; then it goes on (SIGCONT) and handles the signal. Returns the finished
+    ``subprocess.Popen`` with ``stdout`` and ``stderr`` read, as ``(process, stdout,
+    stderr)``.
+    """
+    process = subprocess.Popen([str(part) for part in command], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, universal_newlines=True,
+                               preexec_fn=as_in_a_terminal)
+    deadline = time.monotonic() + timeout
+    try:
+        while True:
+            process.send_signal(signal.SIGSTOP)
+            while process.poll() is None and not _stopped(process.pid):
+                time.sleep(0.001)
+            if process.poll() is not None:
+                raise AssertionError('%s ended (status %s) before it was seen writing in %s'
+                                     % (command[0], process.returncode, folder))
+            writing = any('.tmp' in name for name in os.listdir(str(folder)))
+            if writing:
+                process.send_signal(signum)
+            process.send_signal(signal.SIGCONT)
+            if writing:
+                stdout, stderr = process.communicate(timeout=60)
+                return process, stdout, stderr
+            if time.monotonic() > deadline:
+                raise AssertionError('timed out after %.0f s waiting for %s to write in %s'
+                                     % (timeout, command[0], folder))
+            time.sleep(0.005)
+    finally:
+        if process.poll() is None:
+            process.send_signal(signal.SIGCONT)
+            process.kill()
+            process.communicate()
+
+
 def _interrupt_when_the_test_dies():
     """In the child: get SIGINT when the test process dies, however it dies."""
     as_in_a_terminal()

@@ -8,8 +8,6 @@ in this process: argparse refuses it before any work).
 import math
 import os
 import signal
-import subprocess
-import time
 
 import genpy
 import pytest
@@ -18,13 +16,12 @@ import rosbag
 import make_chase_bags
 from lab3_0036465831.standins.turtlesim_model import pose_class
 from lab3_testing.in_process import run_main
-from lab3_testing.processes import as_in_a_terminal
+from lab3_testing.processes import signal_while_writing
 from lab3_testing.paths import SCRIPTS
 
 CHASE_SCRIPT = os.path.join(SCRIPTS, 'process_turtle_chase.py')
-# A long chase: several seconds of processing on any machine (about 5 s of CPU on
-# Python 3.11 here, twice that in the Noetic lane), against the few milliseconds the test
-# takes to see the temporary file and send the signal.
+# A long chase: seconds of writing (about 5 s of CPU on Python 3.11 here), in which the
+# test, freezing the command at each look, finds it writing.
 POSES = 40000
 
 
@@ -43,37 +40,14 @@ def long_chase(tmp_path_factory):
     return path
 
 
-def _wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.02)
-    raise AssertionError('timed out after %.0f s waiting for %s' % (timeout, what))
-
-
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
 def test_a_chase_stopped_mid_write_leaves_nothing(tmp_path, long_chase, signum):
     """kill, timeout (SIGTERM) or a closed terminal (SIGHUP) end it as Ctrl-C does."""
     bag = str(tmp_path / 'chase.bag')
     os.link(long_chase, bag)
-    process = subprocess.Popen([CHASE_SCRIPT, bag, '/turtle2/pose'], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, universal_newlines=True,
-                               preexec_fn=as_in_a_terminal)
-
-    def temporary_files():
-        return [name for name in os.listdir(str(tmp_path)) if '.tmp' in name]
-
-    try:
-        # The processed bag is being written under its temporary name.
-        _wait_for(lambda: temporary_files() and process.poll() is None, 120,
-                  'the processed bag to be written')
-        process.send_signal(signum)
-        stdout, stderr = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
+    # Sent while the processed bag is being written under its temporary name.
+    process, stdout, stderr = signal_while_writing([CHASE_SCRIPT, bag, '/turtle2/pose'],
+                                                   tmp_path, signum)
     assert process.returncode == 128 + signum, stderr
     assert stdout == ''
     assert stderr.splitlines() == [

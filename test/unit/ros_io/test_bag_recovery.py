@@ -11,7 +11,6 @@ test/bag_killed_recorder.test kills a real ``rosbag record``.
 import os
 import signal
 import struct
-import subprocess
 import tracemalloc
 
 import pytest
@@ -22,9 +21,8 @@ from lab3_0036465831.ros_io import bag_recovery
 
 from lab3_testing import bagsurgery as surgery
 from lab3_testing import unindexed_bags as unindexed
-from lab3_testing.processes import as_in_a_terminal
+from lab3_testing.processes import signal_while_writing
 from lab3_testing.paths import SCRIPTS
-from lab3_testing.waiting import wait_for
 
 import bag_recover
 
@@ -434,17 +432,8 @@ def test_a_recovery_stopped_mid_write_leaves_nothing(tmp_path, many_messages, si
     """kill or Ctrl-C while the recovered bag is written: one line, no file behind."""
     path = lone(tmp_path, many_messages)
     folder = os.path.dirname(path)
-    process = subprocess.Popen([os.path.join(SCRIPTS, 'bag_recover.py'), path],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               universal_newlines=True,
-                               preexec_fn=as_in_a_terminal)
-    try:
-        wait_for(lambda: len(os.listdir(folder)) > 1, 'the temporary output', 60.0, 0.005)
-        process.send_signal(signum)
-        stdout, stderr = process.communicate(timeout=60)
-    finally:
-        process.kill()
-        process.wait()
+    process, stdout, stderr = signal_while_writing(
+        [os.path.join(SCRIPTS, 'bag_recover.py'), path], folder, signum)
     assert (process.returncode, stdout, stderr) == (
         128 + signum, '', 'bag_recover.py: interrupted; nothing written\n')
     assert os.listdir(folder) == ['rec.bag.active']
