@@ -4,8 +4,6 @@ Test plumbing for the damaged-bag tests and the fuzz driver (test/bagfuzz.py). T
 walker here is written from the bag format 2.0 spec on its own (it shares no code with the
 package's reader), and positions of chunks and the index come from rosbag itself.
 """
-import contextlib
-import io
 import os
 import signal
 import struct
@@ -16,6 +14,7 @@ import genpy
 import rosbag
 
 from lab3_0036465831.standins import chase_recording
+from lab3_testing import in_process
 from lab3_testing.paths import REPO
 
 TOP = REPO
@@ -261,21 +260,32 @@ def _on_alarm(signum, frame):
 
 
 def run_main(main, argv, timeout: float = 30.0) -> Run:
-    """Call ``main(argv)`` with stdout and stderr captured and a deadline (SIGALRM)."""
-    stdout, stderr = io.StringIO(), io.StringIO()
+    """Call ``main(argv)`` as in_process.run_main does (stdout and stderr captured, argparse's
+    exit the status), with a deadline (SIGALRM) and any exception kept as its traceback."""
+    trace, timed_out = None, False
+
+    def guarded(args):
+        nonlocal trace, timed_out
+        try:
+            return main(args)
+        except _Timeout:
+            timed_out = True
+        except SystemExit:
+            raise
+        except BaseException:  # what the fuzz test counts: anything that escapes main()
+            trace = traceback.format_exc()
+        return None
+
     previous = signal.signal(signal.SIGALRM, _on_alarm)
     signal.setitimer(signal.ITIMER_REAL, timeout)
-    status, trace, timed_out = None, None, False
     try:
-        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-            status = main(argv)
-    except _Timeout:
-        timed_out = True
-    except SystemExit as exit_:
-        status = exit_.code
-    except BaseException:  # what the fuzz test counts: anything that escapes main()
-        trace = traceback.format_exc()
+        done = in_process.run_main(guarded, argv)
+    except _Timeout:  # the deadline, past main() itself
+        done, timed_out = None, True
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
-    return Run(status, stdout.getvalue(), stderr.getvalue(), trace, timed_out)
+    if done is None:
+        return Run(None, '', '', trace, timed_out)
+    status = None if trace is not None or timed_out else done.returncode
+    return Run(status, done.stdout, done.stderr, trace, timed_out)

@@ -1,8 +1,8 @@
 """process_turtle_chase.py run as a user runs it, and what it must print and write.
 
-Test plumbing for test/unit/package/test_process_turtle_chase*.py: the script run as its
-executable, and the expected statistics and statuses computed independently, with rosbag's
-own reader and numpy.
+Test plumbing for test/unit/package/test_process_turtle_chase*.py and the plot's tests: the
+script run as its executable or its main() in this process, and the expected statistics
+and statuses computed independently, with rosbag's own reader and numpy.
 """
 import hashlib
 import io
@@ -13,6 +13,7 @@ import subprocess
 import numpy as np
 import rosbag
 
+from lab3_testing.in_process import run_main
 from lab3_testing.paths import REAL_DATA, REPO
 
 SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
@@ -20,10 +21,17 @@ REAL_BAG = os.path.join(REAL_DATA, 'turtle_tf_chase_2014-03-31.bag')
 SESSION_SECONDS = '20'
 
 
-def run_script(*args, cwd=None, stderr=subprocess.PIPE):
+def run_script(*args, cwd=None):
     """Run the script as a user does: the executable itself, in the sourced environment."""
     return subprocess.run([SCRIPT] + list(args), cwd=cwd, stdout=subprocess.PIPE,
-                          stderr=stderr, universal_newlines=True, timeout=120)
+                          stderr=subprocess.PIPE, universal_newlines=True, timeout=120)
+
+
+def run_chase(*args, cwd=None):
+    """The script's main() on ``args`` in this process (lab3_testing.in_process): a
+    CompletedProcess, as run_script gives."""
+    import process_turtle_chase  # scripts/ is on the path (test/conftest.py)
+    return run_main(process_turtle_chase.main, args, cwd=cwd)
 
 
 def position(message):

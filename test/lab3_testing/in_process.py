@@ -14,6 +14,9 @@ reads the same fields either way. What differs from a process of its own, and ho
   (pytest would otherwise keep them from a test that counts stderr lines);
 - module state stays from call to call (rosbag builds a message type once per md5sum per
   process): the tests about such per-process behaviour run the executable instead.
+
+bagsurgery.run_main (the damaged-bag tests, the fuzz) calls this one with a deadline, and
+keeps an exception as its traceback instead.
 """
 import contextlib
 import io

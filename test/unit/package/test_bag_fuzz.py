@@ -41,7 +41,8 @@ def test_a_sample_of_damaged_bags_ends_well(tmp_path):
     assert outcomes.count('processed') >= 5 and outcomes.count('refused') >= 50
     pairs = {(result.base, result.kind) for result in results}
     assert len(pairs) == len({r.base for r in results}) * len(bagfuzz.KINDS)
-    assert all(result.seconds < 30.0 for result in results)
+    # Each run within its deadline (--timeout 30): a run past it is a 'timeout', not a time.
+    assert 'timeout' not in outcomes
     recovered = [bagfuzz.recovery_fuzz.Result(**result) for result in found['recovered']]
     assert len(recovered) == RECOVER_SAMPLE
     outcomes = [result.outcome for result in recovered]
@@ -108,4 +109,4 @@ def test_the_recovery_fuzz_classifies_a_half_written_output_and_a_leftover(tmp_p
     run = bagfuzz.surgery.run_main(
         lambda argv: print('bag_recover.py: wrote %s: 3 messages on 1 topic, 1.00 s of '
                            'recording; left out nothing' % out), [str(bag)])
-    assert fuzz.classify(run._replace(status=0), str(bag), b'#ROSBAG V2.0\n')[0] == 'leftover'
+    assert fuzz.classify(run, str(bag), b'#ROSBAG V2.0\n')[0] == 'leftover'

@@ -13,21 +13,16 @@ import re
 import pytest
 import rosbag
 
-import process_turtle_chase
 from lab3_0036465831.standins import chase_recording
 from lab3_testing.paths import REPO
 from lab3_testing.chase_runs import (REAL_BAG, check_processed_bag, digest,
-                                     expected_stdout, independent_expectation, run_script)
-from lab3_testing.in_process import generate_chase, run_main
+                                     expected_stdout, independent_expectation, run_chase,
+                                     run_script)
+from lab3_testing.in_process import generate_chase
 
 # Where the length of the chase is not the point (a target type, a compression): a few
 # seconds, 500 chaser poses (the target seen in most), in one chunk as the 20 s ones are.
 SHORT_SECONDS = 8
-
-
-def run_chase(*args, cwd=None):
-    """The script's main() on ``args`` in this process: a CompletedProcess, as run_script."""
-    return run_main(process_turtle_chase.main, args, cwd=cwd)
 
 
 @pytest.mark.parametrize('kind', chase_recording.SESSION_KINDS)

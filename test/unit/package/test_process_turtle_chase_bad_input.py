@@ -20,17 +20,11 @@ import pytest
 import rosbag
 from geometry_msgs.msg import Twist
 
-import process_turtle_chase
 from lab3_0036465831.standins import chase_recording
 from lab3_testing.processes import without_read_override
-from lab3_testing.chase_runs import (SCRIPT, check_processed_bag, digest,
-                                     expected_stdout, independent_expectation, run_script)
-from lab3_testing.in_process import generate_chase, run_main
-
-
-def run_chase(*args):
-    """The script's main() on ``args`` in this process: a CompletedProcess, as run_script."""
-    return run_main(process_turtle_chase.main, args)
+from lab3_testing.chase_runs import (SCRIPT, check_processed_bag, digest, expected_stdout,
+                                     independent_expectation, run_chase, run_script)
+from lab3_testing.in_process import generate_chase
 
 
 def assert_one_line_error(result, pattern, status=1):
@@ -232,7 +226,7 @@ def test_a_broken_definition_of_a_known_md5sum_is_read_by_that_md5sum(tmp_path):
     assert [s.distance_to_target for s in statuses] == [-1.0, pytest.approx(math.sqrt(2))]
 
 
-def test_damaged_bag_leaves_no_output(tmp_path, sessions):
+def test_damaged_bag_leaves_no_output(tmp_path):
     bag_path = tmp_path / 'damaged.bag'
     source = generate_chase(tmp_path / 'src', 'second_turtle', 9, 8, '--compression', 'bz2')
     shutil.copyfile(source, str(bag_path))

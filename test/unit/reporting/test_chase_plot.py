@@ -17,14 +17,12 @@ import numpy as np
 import pytest
 import rosbag
 
-import process_turtle_chase
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.reporting import chase_plot
 from lab3_0036465831.standins import chase_recording
-from lab3_testing.in_process import run_main
+from lab3_testing.chase_runs import SCRIPT, run_chase
 from lab3_testing.paths import REPO
 
-SCRIPT = os.path.join(REPO, 'scripts', 'process_turtle_chase.py')
 DATA_CHASE = os.path.join(REPO, 'data', 'chase_second_turtle_2023-11-05-16-11-59.bag')
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 PERIOD_NS = 16000000  # turtlesim's 62.5 Hz
@@ -138,19 +136,13 @@ def _run(*args):
                           stderr=subprocess.PIPE, universal_newlines=True, timeout=120, env=env)
 
 
-def _main(*args):
-    """The script's main() in this process (the figure is drawn on the Agg canvas, with no
-    display whatever the environment): a CompletedProcess, as _run."""
-    return run_main(process_turtle_chase.main, args)
-
-
 def test_script_plot_comes_from_the_same_pass(tmp_path):
     bag = _write_circle_bag(tmp_path / 'circle.bag')
-    plain = _main(bag, '/turtle2/pose')
+    plain = run_chase(bag, '/turtle2/pose')
     assert plain.returncode == 0, plain.stderr
     shutil.move(bag[:-4] + '_processed.bag', str(tmp_path / 'first_processed.bag'))
     out = str(tmp_path / 'circle.svg')
-    plotted = _main(bag, '/turtle2/pose', '--plot', out)
+    plotted = run_chase(bag, '/turtle2/pose', '--plot', out)
     assert plotted.returncode == 0, plotted.stderr
     assert plotted.stdout == plain.stdout and len(plotted.stdout.splitlines()) == 7
     with open(out) as stream:
@@ -184,7 +176,7 @@ def test_bad_plot_names_one_line_and_nothing_written(tmp_path, plot, match):
         (tmp_path / 'in_the_way' / 'x.png').mkdir()
         plot = 'in_the_way/x.png'
     before = sorted(os.listdir(str(tmp_path)))
-    result = _main(bag, '/turtle2/pose', '--plot', str(tmp_path / plot))
+    result = run_chase(bag, '/turtle2/pose', '--plot', str(tmp_path / plot))
     assert result.returncode == 1 and result.stdout == ''
     assert result.stderr.count('\n') == 1 and 'Traceback' not in result.stderr
     assert re.search(match, result.stderr), result.stderr
@@ -198,7 +190,7 @@ def test_a_bad_bag_with_plot_writes_no_picture(tmp_path):
     bag = tmp_path / 'broken.bag'
     bag.write_bytes(b'#ROSBAG V2.0\nbroken')
     out = tmp_path / 'chase.png'
-    result = _main(str(bag), '/turtle2/pose', '--plot', str(out))
+    result = run_chase(str(bag), '/turtle2/pose', '--plot', str(out))
     assert result.returncode == 1 and result.stderr.count('\n') == 1
     assert not out.exists()
 

@@ -16,7 +16,7 @@ from std_msgs.msg import String
 
 from lab3_0036465831.errors import Lab3Error
 from lab3_0036465831.ros_io import bagio
-from lab3_testing import bagsurgery as surgery
+from lab3_testing.bags import drop_index
 from lab3_testing.processes import without_read_override
 
 
@@ -73,12 +73,7 @@ def test_open_bag_rejects_an_unreadable_file(tmp_path):
 
 
 def test_an_unindexed_bag_points_to_bag_recover(tmp_path):
-    path = _write_bag(str(tmp_path / 'killed.bag'), count=50)
-    with open(path, 'rb') as f:
-        buf = bytearray(f.read())
-    unindexed = surgery.drop_index(buf, surgery.layout(path))
-    with open(path, 'wb') as f:
-        f.write(unindexed)
+    path = drop_index(_write_bag(str(tmp_path / 'killed.bag'), count=50))
     with pytest.raises(rosbag.ROSBagUnindexedException):
         rosbag.Bag(path)  # what rosbag makes of it
     with pytest.raises(Lab3Error) as raised:
