@@ -14,8 +14,8 @@
 # The unit tests and then the Noetic lane (no master, no sim time) run alongside the
 # rostests: the rostests spend most of their time waiting on sim time, and each rostest
 # has its own master on its own port, so the lanes do not meet; the rostests hold on a
-# busy machine by design. Once those stages are done, their lane takes rostest suites from
-# the same queue as the first: never more than two lanes at once.
+# busy machine by design. Once those stages are done, their lane runs rostest suites too,
+# each suite in one lane or the other: never more than two lanes at once.
 set -o pipefail
 export PATH="/usr/bin:/bin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
@@ -49,7 +49,8 @@ py_files() {
 
 run_py38() {
   local py38 files
-  py38="$(ls -d "${PYENV_ROOT:-$HOME/.pyenv}"/versions/3.8*/bin/python3 2>/dev/null | head -1)"
+  py38="$(ls -d "${PYENV_ROOT:-$HOME/.pyenv}"/versions/3.8.*/bin/python3 2>/dev/null \
+    | sort -V | tail -1)"  # the interpreter tools/noetic_lane.sh picks
   mapfile -t files < <(py_files | sort -u)
   if [ -n "$py38" ]; then
     echo "compiling ${#files[@]} files with $py38"
@@ -92,22 +93,11 @@ children_cpu() {  # children_cpu PID: CPU seconds of that process's finished chi
   echo $(( (stat[15] + stat[16]) / $(getconf CLK_TCK) ))
 }
 
-queue="$results/.rostest_queue"
-queue_rostests() {  # the suites to run, one a line, for the lanes to take one by one
-  local tests
-  if [ -n "${ROSTESTS:-}" ]; then read -r -a tests <<<"$ROSTESTS"; else tests=(test/*.test); fi
-  for f in "${tests[@]}"; do [ -f "$f" ] && echo "$f"; done > "$queue"
-}
-
-next_rostest() {  # print the next suite of the queue and take it off (nothing when empty)
-  (
-    flock 9
-    local f
-    f="$(head -n 1 "$queue")"
-    [ -n "$f" ] && sed -i 1d "$queue"
-    echo "$f"
-  ) 9>"$queue.lock"
-}
+# The suites to run, in order. Each lane runs those no lane has claimed yet: mkdir is
+# atomic, so each suite is claimed by one lane.
+if [ -n "${ROSTESTS:-}" ]; then read -r -a suites <<<"$ROSTESTS"; else suites=(test/*.test); fi
+claims="$results/.rostest_claims"
+mkdir -p "$claims"
 
 run_rostest() {  # run_rostest NAME: one suite, its log and its CPU seconds beside the results
   # In a subshell of its own, whose only child is rostest: its children's CPU is the suite's
@@ -120,10 +110,12 @@ run_rostest() {  # run_rostest NAME: one suite, its log and its CPU seconds besi
   )
 }
 
-rostest_lane() {  # run suites from the queue until it is empty; fails if any failed
+rostest_lane() {  # run the suites no other lane has claimed; fails if any failed
   local f rc=0 name start
-  while f="$(next_rostest)"; [ -n "$f" ]; do
+  for f in "${suites[@]}"; do
+    [ -f "$f" ] || continue
     name="$(basename "$f")"
+    mkdir "$claims/$name" 2>/dev/null || continue
     start=$SECONDS
     if run_rostest "$name"; then
       printf -- '--- rostest %s\n    ok (%d s; %s s of CPU)\n' "$name" \
@@ -138,12 +130,7 @@ rostest_lane() {  # run suites from the queue until it is empty; fails if any fa
   return $rc
 }
 
-run_rostests() {
-  queue_rostests
-  rostest_lane
-}
-
-run_stage() {  # run_stage NAME: the command of a stage that runs alongside the rostests
+run_stage() {  # run_stage NAME: the command of a stage that may run alongside the rostests
   case "$1" in
     unit) run_pytest unit ;;
     noetic) bash tools/noetic_lane.sh "$results" ;;
@@ -152,16 +139,19 @@ run_stage() {  # run_stage NAME: the command of a stage that runs alongside the 
 
 skip_noetic=""
 [ "${LAB3_SKIP_NOETIC:-}" != 1 ] || skip_noetic=1
-# The stages that run alongside the rostests, one after the other, in the background.
+# The stages that run in the background lane, one after the other, while the rostests run:
+# unit and noetic where they come before rostest.
 alongside=()
 if [ "${LAB3_SERIAL:-0}" != 1 ] && [[ " $stages " == *" rostest "* ]]; then
-  for stage in unit noetic; do
-    [ "$stage" = noetic ] && [ -n "$skip_noetic" ] && continue
-    [[ " $stages " == *" $stage "* ]] && alongside+=("$stage")
+  for stage in $stages; do
+    case "$stage" in
+      rostest) break ;;
+      unit) alongside+=(unit) ;;
+      noetic) [ -n "$skip_noetic" ] || alongside+=(noetic) ;;
+    esac
   done
 fi
 background_pid=""
-rostests_done=""
 tree_of() {  # tree_of PID: that process and everything under it, parents first
   local child
   echo "$1"
@@ -172,20 +162,17 @@ kill_tree() {  # kill_tree PID: stop the whole tree at once (a parent stopped al
   kill -TERM $(tree_of "$1") 2>/dev/null
 }
 # Ctrl-C or a kill stops the background lane too: started with '&' by this non-interactive
-# shell, it ignores SIGINT and would go on taking suites from the queue.
-trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 130' INT
-trap '[ -z "$background_pid" ] || kill_tree "$background_pid"; exit 143' TERM
-start_background() {  # each stage's output and status go to files; finish_background reports
-  [ "${#alongside[@]}" -gt 0 ] && [ -z "$background_pid" ] || return 0
-  # Once its stages are done, the lane takes suites from the rostest queue too (when the
-  # rostest stage is still to come or under way).
-  if [ -z "$rostests_done" ]; then
-    echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"
-    queue_rostests
-  else
-    echo "=== ${alongside[*]} (in the background; the output follows)"
-    : > "$queue"
-  fi
+# shell, it ignores SIGINT and would go on running suites.
+stop() {  # stop STATUS
+  [ -z "$background_pid" ] || kill_tree "$background_pid"
+  exit "$1"
+}
+trap 'stop 130' INT
+trap 'stop 143' TERM
+
+start_background() {  # once: the alongside stages, then rostest suites; output to files
+  [ -z "$background_pid" ] || return 0
+  echo "=== ${alongside[*]} (alongside the rostests, then rostest suites; the output follows theirs)"
   (
     for stage in "${alongside[@]}"; do
       start=$SECONDS
@@ -198,22 +185,21 @@ start_background() {  # each stage's output and status go to files; finish_backg
   background_pid=$!
 }
 
-finish_background() {
-  [ -n "$background_pid" ] || return 0
+rostest_stage() {  # the rostest stage: this lane's suites, then those the background lane ran
+  local rc=0
+  rostest_lane || rc=1
+  [ -n "$background_pid" ] || return $rc
   wait "$background_pid"
   background_pid=""
   if [ -s "$results/rostest_second_lane.out" ]; then
     echo "=== rostest (the suites run in the second lane, once its stages were done)"
     cat "$results/rostest_second_lane.out"
   fi
-  if [ "$(cat "$results/rostest_second_lane.rc" 2>/dev/null)" != 0 ] \
-      && [[ " ${passed_checks[*]} " == *" rostest "* ]]; then
-    local kept=() c
-    for c in "${passed_checks[@]}"; do [ "$c" = rostest ] || kept+=("$c"); done
-    passed_checks=("${kept[@]}")
-    failed_checks+=(rostest)
-    echo "=== rostest FAILED"
-  fi
+  [ "$(cat "$results/rostest_second_lane.rc" 2>/dev/null)" = 0 ] || rc=1
+  return $rc
+}
+
+report_background() {  # the output and verdict of each stage the background lane ran
   local stage status seconds
   for stage in "${alongside[@]}"; do
     read -r status seconds < "$results/$stage.status" || status=1
@@ -242,15 +228,11 @@ for stage in $stages; do
       else
         check "$stage" run_stage "$stage"
       fi ;;
-    rostest)
-      if [ -n "$background_pid" ]; then check rostest rostest_lane; else check rostest run_rostests; fi
-      rostests_done=1
-      finish_background ;;
+    rostest) check rostest rostest_stage; report_background ;;
     integration) check integration run_pytest integration ;;
     *) echo "unknown stage $stage" >&2; failed_checks+=("$stage") ;;
   esac
 done
 
-finish_background
 /usr/bin/python3 tools/test_summary.py "$results" --passed-checks "${passed_checks[*]}" \
   --failed-checks "${failed_checks[*]}" --skipped-checks "${skipped_checks[*]}"

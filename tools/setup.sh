@@ -1,6 +1,7 @@
 #!/bin/bash
-# Install what is missing (Debian 12's own ROS 1 packages), lay the catkin workspace in
-# .ws/ and build it. Idempotent: quick when everything is already there.
+# Install what is missing (Debian 12's own ROS 1 packages, tools/apt-packages.txt), lay the
+# catkin workspace (outside the clone, tools/ws_path.sh) and build it. Idempotent: quick when
+# everything is already there.
 set -eo pipefail
 export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
 top="$(cd "$(dirname "$0")/.." && pwd)"
